@@ -1,0 +1,70 @@
+"""Shared pieces of the configuration models."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Vec3 = tuple[float, float, float]
+Quaternion = tuple[float, float, float, float]
+PositiveFloat = Annotated[float, Field(gt=0.0)]
+
+
+class Frozen(BaseModel):
+    """Immutable model that refuses unknown keys."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class Orientation(Frozen):
+    """An orientation given by a unit quaternion (w, x, y, z) or by roll, pitch, yaw [rad]."""
+
+    quaternion: Quaternion | None = Field(
+        default=None, description="Unit quaternion (w, x, y, z); normalised on load."
+    )
+    rpy: Vec3 | None = Field(
+        default=None,
+        description="Roll, pitch, yaw [rad], applied as R = Rz(yaw) Ry(pitch) Rx(roll).",
+    )
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> Orientation:
+        if (self.quaternion is None) == (self.rpy is None):
+            raise ValueError("give exactly one of 'quaternion' (w, x, y, z) or 'rpy'")
+        if self.quaternion is not None and np.linalg.norm(self.quaternion) < 1e-9:
+            raise ValueError("quaternion has zero norm")
+        return self
+
+    def matrix(self) -> np.ndarray:
+        """The 3x3 rotation matrix."""
+        if self.quaternion is not None:
+            return quaternion_matrix(self.quaternion)
+        assert self.rpy is not None
+        return rpy_matrix(self.rpy)
+
+
+def quaternion_matrix(q: Quaternion) -> np.ndarray:
+    """Rotation matrix of a quaternion (w, x, y, z); the quaternion is normalised first."""
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def rpy_matrix(rpy: Vec3) -> np.ndarray:
+    """Rotation matrix Rz(yaw) Ry(pitch) Rx(roll) (the URDF convention) [rad]."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )

@@ -1,0 +1,124 @@
+"""The robot config format: which URDF, which joints are planned, postures, sphere models.
+
+A robot is data: a second robot needs only a new YAML file in ``configs/robots/``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from hsplan.config.base import Frozen, PositiveFloat, Vec3
+
+
+class ModelSource(Frozen):
+    """Where a URDF or SRDF file comes from: the example-robot-data package or a file path."""
+
+    package: Literal["example-robot-data"] | None = Field(
+        default=None, description="Take 'path' relative to example-robot-data's robots folder."
+    )
+    path: str = Field(
+        description="File path; relative to the package's robots folder when 'package' is set, "
+        "otherwise relative to the robot config file."
+    )
+
+
+class SphereSpec(Frozen):
+    """A sphere in the base frame [m]."""
+
+    center: Vec3
+    radius: PositiveFloat
+
+
+class BaseSpec(Frozen):
+    """The mobile base: an omnidirectional (holonomic) planar joint x, y, theta."""
+
+    type: Literal["planar"] = "planar"
+    frame: str | None = Field(
+        default=None,
+        description="URDF link the planar joint carries (default: the URDF's root link).",
+    )
+
+
+class RegionSpheres(Frozen):
+    """Sphere models of Sec. IV-A used by manipulation-region analysis.
+
+    S_b approximates the base (and every body rigid with it); S_m approximates the arm in the
+    predefined posture. When ``base`` is omitted, or for S_m always, spheres are derived from
+    the collision meshes' covering spheres, merged down to ``max_radius``.
+    """
+
+    base: list[SphereSpec] | None = Field(
+        default=None, description="S_b in the base frame; derived from the meshes if omitted."
+    )
+    max_radius: PositiveFloat = Field(
+        default=0.12, description="Largest sphere radius used when deriving S_b and S_m [m]."
+    )
+
+
+class RobotConfig(Frozen):
+    """A mobile manipulator: planar base + one planned arm, everything else locked."""
+
+    name: str
+    description: str = ""
+    urdf: ModelSource
+    srdf: ModelSource | None = Field(
+        default=None, description="SRDF whose disable_collisions pairs filter self-collision."
+    )
+    base: BaseSpec = Field(default_factory=BaseSpec)
+    arm_joints: list[str] = Field(min_length=1, description="Planned arm joints, base to tip.")
+    end_effector: str = Field(description="URDF frame (link) of the end effector.")
+    locked_joints: dict[str, float] = Field(
+        default_factory=dict,
+        description="Value of every joint that is not planned [rad or m]; a joint missing "
+        "here is locked at its neutral value clipped into its limits.",
+    )
+    postures: dict[str, list[float]] = Field(
+        description="Named arm postures, one value per arm joint [rad]."
+    )
+    disable_collisions: list[tuple[str, str]] = Field(
+        default_factory=list, description="Extra link pairs whose self-collision is ignored."
+    )
+    metric_weights: list[float] | None = Field(
+        default=None,
+        description="Override of the Eq. 3 weights (x, y, theta, arm joints...); by default "
+        "w_x = w_y = 1 and each angular DoF is weighted by its distance to the end effector.",
+    )
+    weights_posture: str | None = Field(
+        default=None,
+        description="Posture at which the joint-to-end-effector distances are measured "
+        "(default: all arm joints at 0, clipped into their limits).",
+    )
+    region_spheres: RegionSpheres = Field(default_factory=RegionSpheres)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> RobotConfig:
+        n = len(self.arm_joints)
+        if len(set(self.arm_joints)) != n:
+            raise ValueError("arm_joints lists a joint twice")
+        for name, values in self.postures.items():
+            if len(values) != n:
+                raise ValueError(
+                    f"postures.{name}: {len(values)} values, expected {n} (one per arm joint)"
+                )
+        if not self.postures:
+            raise ValueError("postures: at least one named posture is required")
+        if self.weights_posture is not None and self.weights_posture not in self.postures:
+            raise ValueError(
+                f"weights_posture: unknown posture '{self.weights_posture}'; "
+                f"valid choices: {', '.join(sorted(self.postures))}"
+            )
+        if self.metric_weights is not None and len(self.metric_weights) != n + 3:
+            raise ValueError(f"metric_weights: expected {n + 3} values (x, y, theta, arm)")
+        overlap = set(self.arm_joints) & set(self.locked_joints)
+        if overlap:
+            raise ValueError(
+                f"locked_joints names planned arm joints: {', '.join(sorted(overlap))}"
+            )
+        return self
+
+    @property
+    def dof(self) -> int:
+        """Planned degrees of freedom: 3 for the base plus the arm joints."""
+        return 3 + len(self.arm_joints)

@@ -1,0 +1,132 @@
+"""The scene file format: room, obstacles, start, target end-effector pose.
+
+All lengths in [m], angles in [rad], poses in the world frame (z up, the floor at z = 0).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from hsplan.config.base import Frozen, Orientation, PositiveFloat, Quaternion, Vec3
+
+
+class _Placed(Frozen):
+    name: str = Field(description="Unique obstacle name, used in collision reports.")
+    position: Vec3 = Field(description="Centre of the shape in the world frame [m].")
+    rpy: Vec3 | None = Field(default=None, description="Orientation as roll, pitch, yaw [rad].")
+    quaternion: Quaternion | None = Field(
+        default=None, description="Orientation as a quaternion (w, x, y, z)."
+    )
+
+    @model_validator(mode="after")
+    def _one_orientation(self) -> _Placed:
+        if self.rpy is not None and self.quaternion is not None:
+            raise ValueError("give at most one of 'rpy' and 'quaternion'")
+        return self
+
+    def rotation(self) -> np.ndarray:
+        """The 3x3 rotation of the shape in the world frame."""
+        if self.quaternion is not None:
+            return Orientation(quaternion=self.quaternion).matrix()
+        return Orientation(rpy=self.rpy or (0.0, 0.0, 0.0)).matrix()
+
+
+class BoxObstacle(_Placed):
+    """An axis-aligned (in its own frame) box."""
+
+    type: Literal["box"]
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(
+        description="Full edge lengths along the box's x, y, z axes [m]."
+    )
+
+
+class CylinderObstacle(_Placed):
+    """A cylinder whose axis is its frame's z axis."""
+
+    type: Literal["cylinder"]
+    radius: PositiveFloat = Field(description="Radius [m].")
+    length: PositiveFloat = Field(description="Full length along z [m].")
+
+
+class SphereObstacle(_Placed):
+    """A sphere (orientation is ignored)."""
+
+    type: Literal["sphere"]
+    radius: PositiveFloat = Field(description="Radius [m].")
+
+
+class MeshObstacle(_Placed):
+    """A triangle mesh file loaded by coal (STL, OBJ, DAE, ...)."""
+
+    type: Literal["mesh"]
+    file: str = Field(description="Mesh file; a relative path is relative to the scene file.")
+    scale: Vec3 = Field(default=(1.0, 1.0, 1.0), description="Scale along x, y, z.")
+
+
+Obstacle = Annotated[
+    BoxObstacle | CylinderObstacle | SphereObstacle | MeshObstacle, Field(discriminator="type")
+]
+
+
+class Workspace(Frozen):
+    """Bounds of the base position [m]; theta is always [-pi, pi)."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Workspace:
+        for axis, (lo, hi) in (("x", self.x), ("y", self.y)):
+            if not lo < hi:
+                raise ValueError(f"workspace.{axis}: lower bound {lo} is not below {hi}")
+        return self
+
+
+class Start(Frozen):
+    """The start configuration: base pose and arm joints."""
+
+    base: Vec3 = Field(description="Base x [m], y [m], theta [rad] in the world frame.")
+    arm: str | list[float] = Field(
+        description="A posture name of the robot config, or one value per arm joint [rad]."
+    )
+
+
+class Goal(Frozen):
+    """The target end-effector pose p_goal, and optionally an explicit goal configuration."""
+
+    position: Vec3 = Field(description="End-effector position in the world frame [m].")
+    orientation: Orientation = Field(description="End-effector orientation in the world frame.")
+    configuration: list[float] | None = Field(
+        default=None,
+        description="Explicit goal configuration (x, y, theta, arm joints...) [m, rad]; "
+        "if omitted, one is found by inverse kinematics.",
+    )
+
+
+class Scene(Frozen):
+    """A mobile manipulation problem: where the robot is, what is around it, what it must reach."""
+
+    name: str = Field(description="Scene name, used in result file names.")
+    description: str = Field(default="", description="Free text.")
+    robot: str = Field(
+        description="A robot config name in configs/robots/, or a path to a robot YAML file."
+    )
+    workspace: Workspace
+    obstacles: list[Obstacle] = Field(default_factory=list)
+    start: Start
+    goal: Goal
+    predefined_posture: str = Field(
+        description="Posture name of the robot config used as q_pre (arm posture off R_m)."
+    )
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> Scene:
+        seen: set[str] = set()
+        for obstacle in self.obstacles:
+            if obstacle.name in seen:
+                raise ValueError(f"obstacle name '{obstacle.name}' is used twice")
+            seen.add(obstacle.name)
+        return self

@@ -1,0 +1,63 @@
+"""The hsplan exception tree.
+
+Every error a user can cause derives from :class:`HsplanError`; the CLI turns it into a
+one-paragraph message and exit code 2. Messages name the file, the field and the valid
+alternatives.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+
+
+class HsplanError(Exception):
+    """Base class of every error hsplan raises on bad input or an unplannable problem."""
+
+    def __init__(self, message: str, *, source: str | Path | None = None) -> None:
+        self.message = message
+        self.source = str(source) if source is not None else None
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        return f"{self.source}: {self.message}" if self.source else self.message
+
+
+class ConfigError(HsplanError):
+    """A scene, robot or planner file is malformed, fails its schema, or names unknown things."""
+
+
+class UnknownNameError(ConfigError):
+    """A name (robot, posture, joint, obstacle type, planner) is not among the valid ones."""
+
+    def __init__(
+        self,
+        kind: str,
+        name: str,
+        valid: Iterable[str],
+        *,
+        source: str | Path | None = None,
+        field: str | None = None,
+    ) -> None:
+        self.kind = kind
+        self.name = name
+        self.valid = sorted(valid)
+        where = f"field '{field}': " if field else ""
+        choices = ", ".join(self.valid) if self.valid else "(none)"
+        super().__init__(f"{where}unknown {kind} '{name}'; valid choices: {choices}", source=source)
+
+
+class RobotModelError(HsplanError):
+    """The robot's URDF, SRDF or meshes cannot be loaded or do not fit its config."""
+
+
+class ProblemError(HsplanError):
+    """The problem cannot be planned: start invalid, goal unreachable, bounds inconsistent."""
+
+
+class StartInCollisionError(ProblemError):
+    """The start configuration collides (with the pair named)."""
+
+
+class GoalUnreachableError(ProblemError):
+    """No collision-free configuration reaching the target end-effector pose was found."""

@@ -1,0 +1,256 @@
+"""A resolved planning problem: scene + robot + collision world + start + goal.
+
+:func:`load_problem` is the one place where a scene file becomes something planners can use;
+it raises :class:`~hsplan.errors.HsplanError` subclasses for every kind of bad input.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from time import perf_counter
+
+import numpy as np
+
+from hsplan.config.loading import load_robot_config, load_scene
+from hsplan.config.scene import Scene
+from hsplan.errors import ConfigError, GoalUnreachableError, ProblemError, StartInCollisionError
+from hsplan.robot.ik import pose_error, solve_ik
+from hsplan.robot.metric import wrap_angle
+from hsplan.robot.model import RobotModel
+from hsplan.world.collision import CollisionChecker
+from hsplan.world.shapes import build_shape
+
+#: IK tolerances a goal configuration must meet: 1 mm and 0.01 rad.
+GOAL_POSITION_TOLERANCE = 1e-3
+GOAL_ORIENTATION_TOLERANCE = 1e-2
+
+
+@dataclass(frozen=True)
+class GoalResolution:
+    """How the goal configuration was obtained."""
+
+    method: str  #: "explicit" or "ik"
+    base_samples: int  #: base poses tried
+    ik_calls: int
+    time: float  #: [s]
+    position_error: float  #: [m]
+    orientation_error: float  #: [rad]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything a planner needs, validated. Configurations are (x, y, theta, arm...)."""
+
+    scene: Scene
+    scene_path: Path | None
+    robot: RobotModel
+    checker: CollisionChecker
+    lower: np.ndarray  #: lower bounds of every entry [m, rad]
+    upper: np.ndarray  #: upper bounds of every entry [m, rad]
+    start: np.ndarray
+    goal_pose: np.ndarray  #: target end-effector pose p_goal, 4x4 in the world frame
+    goal: np.ndarray  #: a collision-free configuration reaching goal_pose
+    predefined: np.ndarray  #: q_pre, the predefined arm posture [rad]
+    goal_resolution: GoalResolution
+
+    @property
+    def name(self) -> str:
+        return self.scene.name
+
+    @property
+    def weights(self) -> np.ndarray:
+        return self.robot.weights
+
+    @property
+    def wraps(self) -> np.ndarray:
+        return self.robot.wraps
+
+    def in_bounds(self, q: np.ndarray) -> bool:
+        """Whether q lies within the bounds (wrapping entries are always inside)."""
+        q = np.asarray(q)
+        inside = (q >= self.lower - 1e-9) & (q <= self.upper + 1e-9)
+        return bool(np.all(inside | self.wraps))
+
+
+def load_problem(
+    scene_path: str | Path, *, seed: int = 0, robot: RobotModel | None = None
+) -> Problem:
+    """Load a scene file and resolve it into a :class:`Problem`.
+
+    ``seed`` drives goal resolution by IK (the only random step). A pre-built ``robot``
+    matching the scene's robot config may be passed to skip loading it again.
+    """
+    path = Path(scene_path)
+    scene = load_scene(path)
+    return build_problem(scene, path, seed=seed, robot=robot)
+
+
+def build_problem(
+    scene: Scene, path: Path | None = None, *, seed: int = 0, robot: RobotModel | None = None
+) -> Problem:
+    """Resolve a validated scene (see :func:`load_problem`)."""
+    scene_dir = path.parent if path is not None else None
+    if robot is None:
+        config, config_path = load_robot_config(scene.robot, relative_to=scene_dir, source=path)
+        robot = RobotModel(config, config_path)
+    shapes = [build_shape(o, scene_dir, path) for o in scene.obstacles]
+    checker = CollisionChecker(robot, shapes)
+    lower = np.concatenate([[scene.workspace.x[0], scene.workspace.y[0], -np.pi], robot.arm_lower])
+    upper = np.concatenate([[scene.workspace.x[1], scene.workspace.y[1], np.pi], robot.arm_upper])
+    predefined = robot.posture(scene.predefined_posture, source=path, field="predefined_posture")
+
+    start = _start_configuration(scene, robot, lower, upper, path)
+    report = checker.report(start)
+    if not report.free:
+        pairs = ", ".join(f"{a} <-> {b}" for a, b in report.pairs[:5])
+        more = f" (and {len(report.pairs) - 5} more)" if len(report.pairs) > 5 else ""
+        raise StartInCollisionError(
+            f"field 'start': the start configuration collides: {pairs}{more}", source=path
+        )
+
+    goal_pose = np.eye(4)
+    goal_pose[:3, :3] = scene.goal.orientation.matrix()
+    goal_pose[:3, 3] = scene.goal.position
+    gx, gy = scene.goal.position[:2]
+    reach = checker.reach_radius
+    wx, wy = scene.workspace.x, scene.workspace.y
+    if not (wx[0] - reach <= gx <= wx[1] + reach and wy[0] - reach <= gy <= wy[1] + reach):
+        raise ProblemError(
+            f"field 'goal.position': target ({gx:.3g}, {gy:.3g}) lies outside the workspace "
+            f"x {list(wx)}, y {list(wy)} by more than the robot's reach ({reach:.2f} m)",
+            source=path,
+        )
+    rng = np.random.default_rng(seed)
+    goal, resolution = resolve_goal(scene, robot, checker, goal_pose, lower, upper, rng, path)
+    return Problem(
+        scene, path, robot, checker, lower, upper, start, goal_pose, goal, predefined, resolution
+    )
+
+
+def _start_configuration(
+    scene: Scene, robot: RobotModel, lower: np.ndarray, upper: np.ndarray, path: Path | None
+) -> np.ndarray:
+    arm_spec = scene.start.arm
+    if isinstance(arm_spec, str):
+        arm = robot.posture(arm_spec, source=path, field="start.arm")
+    else:
+        if len(arm_spec) != len(robot.arm_joints):
+            raise ConfigError(
+                f"field 'start.arm': {len(arm_spec)} values, expected {len(robot.arm_joints)} "
+                f"(joints {', '.join(j.name for j in robot.arm_joints)}) or a posture name "
+                f"({', '.join(sorted(robot.config.postures))})",
+                source=path,
+            )
+        arm = np.asarray(arm_spec, dtype=float)
+    start = np.concatenate([scene.start.base, arm])
+    start[robot.wraps] = wrap_angle(start[robot.wraps])
+    _check_bounds(start, robot, lower, upper, path, "start")
+    return start
+
+
+def _check_bounds(
+    q: np.ndarray,
+    robot: RobotModel,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    path: Path | None,
+    field: str,
+) -> None:
+    for i, name in enumerate(robot.joint_names):
+        if robot.wraps[i]:
+            continue
+        if not lower[i] - 1e-9 <= q[i] <= upper[i] + 1e-9:
+            raise ProblemError(
+                f"field '{field}': {name} = {q[i]:.4g} is outside its bounds "
+                f"[{lower[i]:.4g}, {upper[i]:.4g}]",
+                source=path,
+            )
+
+
+def resolve_goal(
+    scene: Scene,
+    robot: RobotModel,
+    checker: CollisionChecker,
+    goal_pose: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    rng: np.random.Generator,
+    path: Path | None = None,
+    *,
+    base_samples: int = 300,
+) -> tuple[np.ndarray, GoalResolution]:
+    """A collision-free goal configuration reaching ``goal_pose`` within 1 mm / 0.01 rad.
+
+    An explicit ``goal.configuration`` is validated and used as is; otherwise base poses are
+    drawn around the target within the arm's reach, each facing the target up to +-90 deg,
+    and the arm is solved by IK from the predefined posture and random restarts.
+    """
+    start = perf_counter()
+    if scene.goal.configuration is not None:
+        goal = np.asarray(scene.goal.configuration, dtype=float)
+        if len(goal) != robot.dof:
+            raise ConfigError(
+                f"field 'goal.configuration': {len(goal)} values, expected {robot.dof} "
+                f"({', '.join(robot.joint_names)})",
+                source=path,
+            )
+        goal[robot.wraps] = wrap_angle(goal[robot.wraps])
+        _check_bounds(goal, robot, lower, upper, path, "goal.configuration")
+        pos, rot = pose_error(robot.ee_pose(goal), goal_pose)
+        if pos > GOAL_POSITION_TOLERANCE or rot > GOAL_ORIENTATION_TOLERANCE:
+            raise GoalUnreachableError(
+                f"field 'goal.configuration': it places the end effector {pos * 1000:.1f} mm / "
+                f"{rot:.3f} rad away from the target pose (tolerance 1 mm / 0.01 rad)",
+                source=path,
+            )
+        report = checker.report(goal)
+        if not report.free:
+            pairs = ", ".join(f"{a} <-> {b}" for a, b in report.pairs[:5])
+            raise GoalUnreachableError(
+                f"field 'goal.configuration': it collides: {pairs}", source=path
+            )
+        return goal, GoalResolution("explicit", 0, 0, perf_counter() - start, pos, rot)
+
+    inner, outer = _reach_annulus(robot)
+    target = goal_pose[:3, 3]
+    seed_arm = robot.posture(scene.predefined_posture)
+    ik_calls = 0
+    for sample in range(1, base_samples + 1):
+        radius = np.sqrt(rng.uniform(inner**2, outer**2))
+        bearing = rng.uniform(-np.pi, np.pi)
+        x = target[0] - radius * np.cos(bearing)
+        y = target[1] - radius * np.sin(bearing)
+        if not (lower[0] <= x <= upper[0] and lower[1] <= y <= upper[1]):
+            continue
+        theta = wrap_angle(bearing + rng.uniform(-0.5 * np.pi, 0.5 * np.pi))
+        base = np.array([x, y, theta])
+        ik_calls += 1
+        result = solve_ik(robot, base, goal_pose, rng, seed_arm=seed_arm, attempts=2)
+        if not result.success:
+            continue
+        q = result.configuration
+        pos, rot = pose_error(robot.ee_pose(q), goal_pose)
+        if (
+            pos <= GOAL_POSITION_TOLERANCE
+            and rot <= GOAL_ORIENTATION_TOLERANCE
+            and checker.is_free(q)
+        ):
+            return q, GoalResolution("ik", sample, ik_calls, perf_counter() - start, pos, rot)
+    raise GoalUnreachableError(
+        f"field 'goal': no collision-free configuration reaches the target pose "
+        f"(position {list(scene.goal.position)}) from {base_samples} base poses within "
+        f"{inner:.2f}-{outer:.2f} m of it; move the target or the obstacles, or give "
+        "goal.configuration explicitly",
+        source=path,
+    )
+
+
+def _reach_annulus(robot: RobotModel) -> tuple[float, float]:
+    """Horizontal distances [m] from the base centre at which the arm may reach a target."""
+    shoulder = robot.joint_placements(np.zeros((1, robot.dof)))[
+        0, robot.arm_joints[0].pin_id, :3, 3
+    ]
+    arm_length = float(robot.weights[3])  # first arm joint to end effector, stretched
+    offset = float(np.linalg.norm(shoulder[:2]))
+    return max(0.0, 0.25 * arm_length - offset), arm_length + offset
