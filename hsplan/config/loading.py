@@ -71,16 +71,20 @@ def _read_yaml(path: Path) -> tuple[Any, dict[tuple[Any, ...], int]]:
     return data, lines
 
 
+_TAGS = {"box", "cylinder", "sphere", "mesh", "str"}
+
+
 def _format_validation(exc: ValidationError, lines: dict[tuple[Any, ...], int]) -> str:
     parts = []
     for err in exc.errors():
-        # Drop the discriminator tags pydantic inserts (e.g. 'box') to get the file's path.
-        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.endswith("]")))
-        path = [p for p in loc if p not in {"box", "cylinder", "sphere", "mesh"}]
+        # Drop the union tags pydantic inserts (e.g. 'box', 'list[float]') to get the
+        # path of the field in the file.
+        loc = [p for p in err["loc"] if not (isinstance(p, str) and (p in _TAGS or "[" in p))]
+        field = ".".join(str(p) for p in loc) or "(top level)"
+        path = list(loc)
         while path and tuple(path) not in lines:
             path.pop()
         line = lines.get(tuple(path))
-        field = ".".join(str(p) for p in loc) or "(top level)"
         where = f"line {line}, " if line else ""
         message = err["msg"]
         if err["type"] == "extra_forbidden":

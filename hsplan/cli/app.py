@@ -1,0 +1,227 @@
+"""Typer commands. Each hands off to one library function; output and exit codes live here."""
+
+from __future__ import annotations
+
+import json
+from enum import Enum
+from pathlib import Path
+from time import perf_counter
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from hsplan import __version__
+from hsplan.cli.output import EXIT_BAD_INPUT, console, print_json, report_error, user_errors
+from hsplan.config.loading import load_model, load_robot_config, load_scene, robot_config_dir, robot_names
+from hsplan.config.robot import RobotConfig
+from hsplan.config.scene import Scene
+from hsplan.errors import HsplanError
+from hsplan.problem import Problem, build_problem
+from hsplan.robot.model import RobotModel
+
+app = typer.Typer(
+    name="hsplan",
+    help="Harmonious sampling for mobile manipulation planning (Kang, Kim and Yoon, IROS 2019).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"hsplan {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
+    ] = False,
+) -> None:
+    """hsplan: plan base and arm together only where it matters."""
+
+
+# --- validate -------------------------------------------------------------------------------
+
+
+def problem_summary(problem: Problem, seconds: float) -> dict[str, Any]:
+    """What ``hsplan validate`` reports for one scene (JSON-ready)."""
+    goal = problem.goal_resolution
+    return {
+        "scene": problem.name,
+        "file": str(problem.scene_path) if problem.scene_path else None,
+        "robot": problem.robot.name,
+        "dof": problem.robot.dof,
+        "obstacles": len(problem.scene.obstacles),
+        "collision_pairs": problem.checker.pair_count,
+        "start_valid": True,
+        "start": problem.start.tolist(),
+        "goal_method": goal.method,
+        "goal_base_samples": goal.base_samples,
+        "goal_position_error_m": goal.position_error,
+        "goal_orientation_error_rad": goal.orientation_error,
+        "goal": problem.goal.tolist(),
+        "joint_names": problem.robot.joint_names,
+        "seconds": seconds,
+    }
+
+
+@app.command()
+def validate(
+    scenes: Annotated[list[Path], typer.Argument(help="Scene YAML files.", show_default=False)],
+    seed: Annotated[int, typer.Option(help="Seed of goal resolution by IK.")] = 0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a summary.")] = False,
+) -> None:
+    """Load each scene and its robot, check the start and resolve the goal."""
+    robots: dict[Path, RobotModel] = {}
+    records: list[dict[str, Any]] = []
+    failures = 0
+    for path in scenes:
+        start = perf_counter()
+        try:
+            scene = load_scene(path)
+            config, config_path = load_robot_config(scene.robot, relative_to=path.parent, source=path)
+            key = config_path.resolve()
+            if key not in robots:
+                robots[key] = RobotModel(config, config_path)
+            problem = build_problem(scene, path, seed=seed, robot=robots[key])
+        except HsplanError as error:
+            failures += 1
+            records.append({"file": str(path), "error": str(error), "error_type": type(error).__name__})
+            if not as_json:
+                report_error(error)
+            continue
+        records.append(problem_summary(problem, perf_counter() - start))
+    if as_json:
+        print_json(records)
+    else:
+        _print_validation([r for r in records if "error" not in r])
+    if failures:
+        raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def _print_validation(records: list[dict[str, Any]]) -> None:
+    if not records:
+        return
+    table = Table(title="hsplan validate", show_lines=False)
+    for column in ("scene", "robot", "DoF", "obstacles", "start", "goal", "time (s)"):
+        table.add_column(column)
+    for r in records:
+        goal = f"found ({r['goal_method']}, {r['goal_base_samples']} base poses)"
+        table.add_row(
+            r["scene"], r["robot"], str(r["dof"]), str(r["obstacles"]), "valid", goal,
+            f"{r['seconds']:.2f}",
+        )
+    console().print(table)
+
+
+# --- robots -------------------------------------------------------------------------------
+
+
+def robot_details(robot: RobotModel) -> dict[str, Any]:
+    """What ``hsplan robots --show`` reports (JSON-ready)."""
+    config = robot.config
+    joints = [
+        {"name": "base_x", "kind": "base", "lower": None, "upper": None, "weight": robot.weights[0]},
+        {"name": "base_y", "kind": "base", "lower": None, "upper": None, "weight": robot.weights[1]},
+        {"name": "base_theta", "kind": "continuous", "lower": -np.pi, "upper": np.pi, "weight": robot.weights[2]},
+    ]
+    for joint, weight in zip(robot.arm_joints, robot.weights[3:], strict=True):
+        joints.append({"name": joint.name, "kind": joint.kind, "lower": joint.lower, "upper": joint.upper, "weight": weight})
+    return {
+        "name": robot.name,
+        "description": config.description,
+        "file": str(robot.config_path) if robot.config_path else None,
+        "urdf": str(robot.urdf_path),
+        "srdf": str(robot.srdf_path) if robot.srdf_path else None,
+        "dof": robot.dof,
+        "end_effector": config.end_effector,
+        "joints": [{k: (float(v) if isinstance(v, np.floating) else v) for k, v in j.items()} for j in joints],
+        "postures": config.postures,
+        "locked_joints": robot.locked_values,
+        "self_collision_pairs": len(robot.geom_model.collisionPairs),
+        "bodies": robot.geom_model.ngeoms,
+    }
+
+
+@app.command()
+def robots(
+    show: Annotated[str | None, typer.Option(help="Show one robot in detail.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
+) -> None:
+    """List the robot configs in configs/robots/ (or show one with --show NAME)."""
+    with user_errors():
+        if show is not None:
+            config, path = load_robot_config(show)
+            details = robot_details(RobotModel(config, path))
+            if as_json:
+                print_json(details)
+            else:
+                _print_robot(details)
+            return
+        rows = []
+        for name in robot_names():
+            config = load_model(robot_config_dir() / f"{name}.yaml", RobotConfig)
+            rows.append({"name": name, "dof": config.dof, "description": config.description,
+                         "postures": sorted(config.postures)})
+    if as_json:
+        print_json(rows)
+        return
+    table = Table(title=f"robots in {robot_config_dir()}")
+    for column in ("name", "DoF", "postures", "description"):
+        table.add_column(column)
+    for row in rows:
+        table.add_row(row["name"], str(row["dof"]), ", ".join(row["postures"]), row["description"])
+    console().print(table)
+
+
+def _print_robot(details: dict[str, Any]) -> None:
+    out = console()
+    out.print(f"{details['name']}: {details['description']}")
+    out.print(f"  config: {details['file']}")
+    out.print(f"  URDF: {details['urdf']}")
+    out.print(f"  SRDF: {details['srdf']}")
+    out.print(f"  end effector: {details['end_effector']}; {details['bodies']} collision bodies, "
+              f"{details['self_collision_pairs']} self-collision pairs after the SRDF")
+    table = Table(title="planned degrees of freedom (Eq. 3 weights)")
+    for column in ("#", "joint", "kind", "lower", "upper", "weight"):
+        table.add_column(column)
+    for i, j in enumerate(details["joints"]):
+        lower = "workspace" if j["lower"] is None else f"{j['lower']:.4f}"
+        upper = "workspace" if j["upper"] is None else f"{j['upper']:.4f}"
+        table.add_row(str(i), j["name"], j["kind"], lower, upper, f"{j['weight']:.3f}")
+    out.print(table)
+    postures = Table(title="postures [rad]")
+    postures.add_column("name")
+    postures.add_column("values")
+    for name, values in details["postures"].items():
+        postures.add_row(name, ", ".join(f"{v:.4f}" for v in values))
+    out.print(postures)
+    out.print("  locked joints: " + ", ".join(f"{k}={v:.4g}" for k, v in details["locked_joints"].items()))
+
+
+# --- schema -------------------------------------------------------------------------------
+
+
+class SchemaKind(str, Enum):
+    scene = "scene"
+    robot = "robot"
+
+
+@app.command()
+def schema(
+    kind: Annotated[SchemaKind, typer.Argument(help="Which file format.", show_default=False)],
+) -> None:
+    """Print the JSON Schema of the scene or robot YAML format."""
+    model = Scene if kind is SchemaKind.scene else RobotConfig
+    typer.echo(json.dumps(model.model_json_schema(), indent=2))
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
