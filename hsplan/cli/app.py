@@ -10,16 +10,30 @@ from typing import Annotated, Any
 
 import numpy as np
 import typer
-from rich.table import Table
+from rich.table import Table as RichTable
+from rich.text import Text
 
 from hsplan import __version__
 from hsplan.cli.output import EXIT_BAD_INPUT, console, print_json, report_error, user_errors
 from hsplan.config.loading import load_model, load_robot_config, load_scene, robot_config_dir, robot_names
 from hsplan.config.robot import RobotConfig
 from hsplan.config.scene import Scene
-from hsplan.errors import HsplanError
-from hsplan.problem import Problem, build_problem
+from hsplan.errors import (
+    ConfigError,
+    GoalUnreachableError,
+    HsplanError,
+    ProblemError,
+    StartInCollisionError,
+)
+from hsplan.problem import Problem, build_problem, load_problem
 from hsplan.robot.model import RobotModel
+
+class Table(RichTable):
+    """A rich table whose cells are literal text (scene data may contain brackets)."""
+
+    def add_row(self, *cells: Any, **kwargs: Any) -> None:  # type: ignore[override]
+        super().add_row(*(Text(c) if isinstance(c, str) else c for c in cells), **kwargs)
+
 
 app = typer.Typer(
     name="hsplan",
@@ -203,6 +217,142 @@ def _print_robot(details: dict[str, Any]) -> None:
         postures.add_row(name, ", ".join(f"{v:.4f}" for v in values))
     out.print(postures)
     out.print("  locked joints: " + ", ".join(f"{k}={v:.4g}" for k, v in details["locked_joints"].items()))
+
+
+# --- plan ---------------------------------------------------------------------------------
+
+DEFAULT_PLANNER = "coupled"
+
+
+@app.command()
+def plan(
+    scene: Annotated[Path, typer.Argument(help="Scene YAML file.", show_default=False)],
+    planner: Annotated[str, typer.Option(help="Planner name (see `hsplan planners`).")] = DEFAULT_PLANNER,
+    time: Annotated[
+        float | None, typer.Option("--time", help="Wall-clock budget [s] (default 30 without --max-samples).")
+    ] = None,
+    max_samples: Annotated[int | None, typer.Option(help="Cap on samples drawn (deterministic budget).")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of every random choice.")] = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Result JSON file (default results/<scene>-<planner>-<seed>.json).")
+    ] = None,
+    plot: Annotated[Path | None, typer.Option(help="Also write a top-down PNG of the result.")] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="Planner parameter override KEY=VALUE (repeatable).")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the result JSON instead of a summary.")] = False,
+) -> None:
+    """Plan a path for a scene; write the path and statistics as JSON.
+
+    Exit code 0: path found; 1: no path within the budget; 2: bad input or a problem that
+    cannot be planned (start invalid, goal unreachable).
+    """
+    from hsplan.planning import Budget, PlanResult, PlanStatus
+    from hsplan.planning import plan as run_plan
+    from hsplan.planning.registry import parse_overrides, resolve_params
+
+    with user_errors():
+        overrides = parse_overrides(set_ or [])
+        params = resolve_params(planner, overrides)
+        if time is not None and time <= 0:
+            raise ConfigError(f"--time must be positive, got {time}")
+        if max_samples is not None and max_samples <= 0:
+            raise ConfigError(f"--max-samples must be positive, got {max_samples}")
+        budget = Budget(time=time if time is not None or max_samples is not None else 30.0, max_samples=max_samples)
+    try:
+        problem = load_problem(scene, seed=seed)
+    except ProblemError as error:
+        report_error(error)
+        status = PlanStatus.INVALID_START if isinstance(error, StartInCollisionError) else (
+            PlanStatus.GOAL_UNREACHABLE if isinstance(error, GoalUnreachableError) else PlanStatus.INVALID_INPUT
+        )
+        failed = PlanResult(
+            scene=scene.stem, robot="", planner=planner, parameters=params.model_dump(), seed=seed,
+            budget=budget, status=status, message=str(error),
+        )
+        with user_errors():
+            _emit(failed, out, scene.stem, as_json)
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    except HsplanError as error:
+        report_error(error)
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    with user_errors():
+        result = run_plan(problem, planner, budget, seed, overrides)
+        target = _emit(result, out, problem.name, as_json)
+        if plot is not None:
+            from hsplan.plot import plot_plan
+
+            plot_plan(problem, result, plot)
+    if not as_json:
+        _print_plan(result, target, plot)
+    raise typer.Exit(result.status.exit_code)
+
+
+def _emit(result: Any, out: Path | None, scene_name: str, as_json: bool) -> Path:
+    from hsplan.io import write_atomic
+
+    target = out if out is not None else Path("results") / f"{scene_name}-{result.planner}-{result.seed}.json"
+    text = result.model_dump_json(indent=2)
+    write_atomic(target, text + "\n")
+    if as_json:
+        typer.echo(text)
+    return target
+
+
+def _print_plan(result: Any, target: Path, plot: Path | None) -> None:
+    out = console()
+    c = result.counters
+    out.print(f"{result.scene} / {result.planner} / seed {result.seed}: {result.status.value}", markup=False)
+    if result.initial_solution_time is not None:
+        out.print(
+            f"  initial solution {result.initial_solution_time:.2f} s, final cost {result.final_cost:.3f} "
+            f"after {len(result.cost_trace)} improvements",
+            markup=False,
+        )
+    out.print(
+        f"  {c.samples} samples, {c.vertices} vertices, {c.edges} edges, {c.edge_checks} edges checked "
+        f"({c.invalid_edges} invalid), {c.searches} searches in {c.time_total:.2f} s",
+        markup=False,
+    )
+    out.print(
+        f"  time: collision {c.time_collision:.2f} s, nearest neighbours {c.time_nearest:.2f} s, "
+        f"search {c.time_search:.2f} s, sampling {c.time_sampling:.2f} s",
+        markup=False,
+    )
+    out.print(f"  result: {target}" + (f", plot: {plot}" if plot else ""), markup=False)
+
+
+@app.command()
+def planners(
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
+) -> None:
+    """List the registered planners with their parameters and defaults."""
+    from hsplan.planning.registry import PLANNERS, planner_config_path, resolve_params
+
+    rows = []
+    with user_errors():
+        for name, cls in PLANNERS.items():
+            params = resolve_params(name)
+            rows.append({
+                "name": name,
+                "summary": cls.summary,
+                "config": str(planner_config_path(name)),
+                "parameters": {
+                    key: {"value": getattr(params, key), "description": field.description or ""}
+                    for key, field in cls.Params.model_fields.items()
+                },
+            })
+    if as_json:
+        print_json(rows)
+        return
+    table = Table(title="planners")
+    for column in ("name", "parameter", "value", "description"):
+        table.add_column(column)
+    for row in rows:
+        table.add_row(row["name"], "", "", row["summary"])
+        for key, spec in row["parameters"].items():
+            table.add_row("", key, str(spec["value"]), spec["description"])
+    console().print(table)
 
 
 # --- schema -------------------------------------------------------------------------------

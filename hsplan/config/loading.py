@@ -100,6 +100,16 @@ def _format_validation(exc: ValidationError, lines: dict[tuple[Any, ...], int]) 
     return "; ".join(parts)
 
 
+def load_yaml_mapping(path: str | Path) -> dict[str, Any]:
+    """Read a YAML file whose top level must be a mapping."""
+    data, _ = _read_yaml(Path(path))
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"expected a mapping at the top level, got {type(data).__name__}", source=path)
+    return data
+
+
 def load_model(path: str | Path, model: type[M]) -> M:
     """Read a YAML file and validate it into ``model``; raise :class:`ConfigError` on failure."""
     path = Path(path)

@@ -1,0 +1,56 @@
+"""Planners and the ``plan`` entry point."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from hsplan.planning.lazyprm import VERIFY_FACTOR
+from hsplan.planning.registry import make_planner, planner_names
+from hsplan.planning.result import Budget, PlanResult, PlanStatus
+from hsplan.planning.verify import first_invalid_segment
+from hsplan.problem import Problem
+from hsplan.robot.ik import pose_error
+
+
+def plan(
+    problem: Problem,
+    planner: str,
+    budget: Budget,
+    seed: int = 0,
+    overrides: Mapping[str, object] | None = None,
+) -> PlanResult:
+    """Run a registered planner and re-check its path before anyone sees it.
+
+    The path must start at the start, end at a configuration reaching the target pose within
+    1 mm / 0.01 rad, and be collision-free when checked at a quarter of the planner's edge
+    resolution; otherwise the result is not a success.
+    """
+    instance = make_planner(planner, overrides)
+    result = instance.solve(problem, budget, seed)
+    if result.status is PlanStatus.SUCCESS and result.path is not None:
+        path = np.asarray(result.path.waypoints)
+        resolution = float(getattr(instance.params, "resolution", 0.01)) / VERIFY_FACTOR
+        problem_text = _path_problem(problem, path, resolution)
+        if problem_text:
+            return result.model_copy(
+                update={"status": PlanStatus.TIMED_OUT, "path": None, "final_cost": None, "message": problem_text}
+            )
+        result = result.model_copy(update={"verification_resolution": resolution})
+    return result
+
+
+def _path_problem(problem: Problem, path: np.ndarray, resolution: float) -> str:
+    if not np.allclose(path[0], problem.start):
+        return "rejected: the path does not begin at the start"
+    pos, rot = pose_error(problem.robot.ee_pose(path[-1]), problem.goal_pose)
+    if pos > 1e-3 or rot > 1e-2:
+        return "rejected: the path does not end at the target pose"
+    bad = first_invalid_segment(problem, path, resolution)
+    if bad is not None:
+        return f"rejected: segment {bad} collides when re-checked at resolution {resolution:g}"
+    return ""
+
+
+__all__ = ["Budget", "PlanResult", "PlanStatus", "plan", "planner_names"]

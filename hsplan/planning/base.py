@@ -1,0 +1,75 @@
+"""The planner interface: ``Planner(params).solve(problem, budget, seed) -> PlanResult``."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from hsplan.planning.lazyprm import VERIFY_FACTOR, EngineOutcome
+from hsplan.planning.result import Budget, PlanPath, PlanResult, PlanStatus
+from hsplan.problem import Problem
+
+
+class PlannerParams(BaseModel):
+    """Parameters of a planner; every planner extends this with its own fields."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class LazyPRMParams(PlannerParams):
+    """Parameters shared by the planners built on the LazyPRM* engine."""
+
+    k_rrg: float | None = Field(
+        default=None, gt=0, description="k = ceil(k_rrg log(n + 1)); default 1.5 e + e / d."
+    )
+    resolution: float = Field(
+        default=0.01, gt=0, description="Edge collision-check step in metric units (~[m])."
+    )
+    batch: int = Field(default=32, gt=0, description="Samples drawn and checked per batch.")
+
+
+class Planner(ABC):
+    """A planner: one class per module, registered by name in :mod:`hsplan.planning.registry`."""
+
+    name: ClassVar[str]
+    summary: ClassVar[str]
+    Params: ClassVar[type[PlannerParams]] = PlannerParams
+
+    def __init__(self, params: PlannerParams | None = None) -> None:
+        self.params = params if params is not None else self.Params()
+
+    @abstractmethod
+    def solve(self, problem: Problem, budget: Budget, seed: int) -> PlanResult:
+        """Plan from ``problem.start`` to a configuration reaching ``problem.goal_pose``."""
+
+
+def result_from_outcome(
+    planner: Planner, problem: Problem, budget: Budget, seed: int, outcome: EngineOutcome, resolution: float
+) -> PlanResult:
+    """Wrap an engine outcome into the typed, JSON-ready result."""
+    found = outcome.path is not None
+    path = None
+    if outcome.path is not None:
+        waypoints = np.asarray(outcome.path)
+        path = PlanPath(joint_names=problem.robot.joint_names, waypoints=waypoints.tolist())
+    result = PlanResult(
+        scene=problem.name,
+        robot=problem.robot.name,
+        planner=planner.name,
+        parameters=planner.params.model_dump(),
+        seed=seed,
+        budget=budget,
+        status=PlanStatus.SUCCESS if found else PlanStatus.TIMED_OUT,
+        message="" if found else "no path found within the budget",
+        initial_solution_time=outcome.initial_time,
+        final_cost=outcome.cost,
+        cost_trace=outcome.trace,
+        counters=outcome.counters,
+        path=path,
+        verification_resolution=resolution / VERIFY_FACTOR if found else None,
+    )
+    result._vertex_xy = outcome.vertex_xy
+    return result

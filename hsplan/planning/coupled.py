@@ -1,0 +1,43 @@
+"""The coupled baseline: LazyPRM* with uniform samples over the full C-space, one goal.
+
+The paper's coupled approach plans in the joint 10-DoF space of base and arm (it used
+BI2RRT*); running it on the same engine as the harmonious planner isolates the sampler.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hsplan.planning.base import LazyPRMParams, Planner, result_from_outcome
+from hsplan.planning.lazyprm import LazyPRMStar
+from hsplan.planning.parts import KNearestConnector, SingleGoal, UniformSampler, k_rrg_default
+from hsplan.planning.result import Budget, PlanResult
+from hsplan.problem import Problem
+
+
+class CoupledParams(LazyPRMParams):
+    """Parameters of the coupled planner (those of the engine)."""
+
+
+class CoupledPlanner(Planner):
+    name = "coupled"
+    summary = "LazyPRM* with uniform sampling of the full base+arm space and a single goal"
+    Params = CoupledParams
+
+    def solve(self, problem: Problem, budget: Budget, seed: int) -> PlanResult:
+        params = self.params
+        assert isinstance(params, CoupledParams)
+        k_rrg = params.k_rrg if params.k_rrg is not None else k_rrg_default(problem.robot.dof)
+        engine = LazyPRMStar(
+            problem.checker,
+            problem.start,
+            problem.weights,
+            problem.wraps,
+            UniformSampler(problem.lower, problem.upper, problem.wraps),
+            KNearestConnector(problem.weights, problem.wraps, k_rrg),
+            SingleGoal(problem.goal),
+            resolution=params.resolution,
+            batch=params.batch,
+        )
+        outcome = engine.run(budget, np.random.default_rng(seed))
+        return result_from_outcome(self, problem, budget, seed, outcome, params.resolution)

@@ -1,0 +1,232 @@
+"""LazyPRM* (Hauser 2015), numpy-native, with pluggable sampler, connector and goal source.
+
+As OMPL's LazyPRMstar behaves: vertices are collision-checked when added; edges are added
+unchecked between a new vertex and its k = ceil(k_rrg log(n + 1)) nearest neighbours, and are
+checked only when they lie on a candidate shortest path from the start to a goal. An invalid
+edge is removed and the search repeats; results are cached. The planner is anytime: it keeps
+adding samples and searching (A* under the metric, pruned by the best cost so far) until the
+budget ends, recording every improvement. Each new best path is re-checked at a resolution four
+times finer before it is accepted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from time import perf_counter
+from typing import Protocol
+
+import numpy as np
+
+from hsplan.planning.graph import DisjointSets, Roadmap
+from hsplan.planning.parts import Connector, GoalSource, Sampler
+from hsplan.planning.result import Budget, CostPoint, Counters
+from hsplan.robot.metric import distance, edge_points
+from hsplan.world.collision import CheckStats
+
+#: Factor between the planner's edge resolution and the final re-check's.
+VERIFY_FACTOR = 4
+#: Once a solution exists, search again when the roadmap grew by this share of its size.
+SEARCH_GROWTH = 0.02
+
+
+class StateChecker(Protocol):
+    """What the engine needs of a collision checker (:class:`~hsplan.world.CollisionChecker`)."""
+
+    stats: CheckStats
+
+    def are_free(self, qs: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass
+class EngineOutcome:
+    """What the engine found; the planner wraps it into a PlanResult."""
+
+    path: np.ndarray | None  #: (k, dof) waypoints, start first, a goal last
+    cost: float | None
+    trace: list[CostPoint]
+    counters: Counters
+    initial_time: float | None
+    goals: list[np.ndarray] = field(default_factory=list)
+    vertex_xy: np.ndarray | None = None  #: base positions of all vertices, for plots
+
+
+class LazyPRMStar:
+    """The engine. ``resolution`` is the edge-check step in the metric's units."""
+
+    def __init__(
+        self,
+        checker: StateChecker,
+        start: np.ndarray,
+        weights: np.ndarray,
+        wraps: np.ndarray,
+        sampler: Sampler,
+        connector: Connector,
+        goals: GoalSource,
+        *,
+        resolution: float = 0.01,
+        batch: int = 32,
+    ) -> None:
+        self.checker = checker
+        self.start = np.asarray(start, dtype=float)
+        self.weights = np.asarray(weights, dtype=float)
+        self.wraps = np.asarray(wraps, dtype=bool)
+        self.sampler = sampler
+        self.connector = connector
+        self.goal_source = goals
+        self.resolution = resolution
+        self.batch = batch
+        self.roadmap = Roadmap()
+        self.sets = DisjointSets()
+        self.states = np.empty((0, len(start)))
+        self.goal_ids: list[int] = []
+        self.counters = Counters()
+
+    # --- building the roadmap ---------------------------------------------------------------
+
+    def _add_vertices(self, states: np.ndarray, tags: np.ndarray) -> list[int]:
+        first = len(self.states)
+        start = perf_counter()
+        neighbours = self.connector.add(states, tags, first)
+        self.counters.time_nearest += perf_counter() - start
+        self.states = np.vstack([self.states, states])
+        ids = list(range(first, first + len(states)))
+        for _ in ids:
+            self.roadmap.add_vertex()
+            self.sets.add()
+        # All candidate edges of the batch at once: costs in one vectorised call.
+        vs = np.concatenate([np.full(len(near), v) for v, near in zip(ids, neighbours, strict=True)])
+        us = np.concatenate(neighbours).astype(int) if neighbours else np.zeros(0, dtype=int)
+        keep = vs != us
+        vs, us = vs[keep], us[keep]
+        costs = distance(self.states[vs], self.states[us], self.weights, self.wraps)
+        add_edge, union = self.roadmap.add_edge, self.sets.union
+        for v, u, cost in zip(vs.tolist(), us.tolist(), costs.tolist(), strict=True):
+            if add_edge(v, u, cost):
+                union(v, u)
+        self.counters.vertices = len(self.states)
+        self.counters.edges = self.roadmap.edge_count
+        return ids
+
+    def _check_states(self, qs: np.ndarray) -> np.ndarray:
+        before = self.checker.stats.time
+        free = self.checker.are_free(qs)
+        self.counters.time_collision += self.checker.stats.time - before
+        self.counters.state_checks += len(qs)
+        return free
+
+    def _add_goal(self, q: np.ndarray) -> None:
+        if self._check_states(q[None])[0]:
+            [v] = self._add_vertices(q[None], np.ones(1, dtype=int))
+            self.goal_ids.append(v)
+            self.counters.goals = len(self.goal_ids)
+
+    # --- edges and search -------------------------------------------------------------------
+
+    def _edges_valid(self, edges: list[tuple[int, int]], resolution: float) -> list[bool]:
+        """Check edges at ``resolution``, all of them in one batch of interior states."""
+        points, owners = [], []
+        for k, (u, v) in enumerate(edges):
+            inner = edge_points(self.states[u], self.states[v], resolution, self.weights, self.wraps)[1:-1]
+            points.append(inner)
+            owners.append(np.full(len(inner), k))
+        self.counters.edge_checks += len(edges)
+        if not points or not sum(len(p) for p in points):
+            return [True] * len(edges)
+        free = self._check_states(np.concatenate(points))
+        owner = np.concatenate(owners)
+        bad = np.zeros(len(edges), dtype=bool)
+        np.logical_or.at(bad, owner[~free], True)
+        return (~bad).tolist()
+
+    def _search(self, best: float) -> tuple[list[int], float] | None:
+        """The best valid path costing less than ``best``, checking its edges lazily."""
+        goals = set(self.goal_ids)
+        root = self.sets.find(0)
+        if not any(self.sets.find(g) == root for g in goals):
+            return None
+        goal_states = self.states[self.goal_ids]
+        heuristic = np.min(
+            [distance(self.states, g, self.weights, self.wraps) for g in goal_states], axis=0
+        ).tolist()
+        while True:
+            start = perf_counter()
+            found = self.roadmap.shortest_path(0, goals, heuristic, best)
+            self.counters.time_search += perf_counter() - start
+            self.counters.searches += 1
+            if found is None:
+                return None
+            path, cost = found
+            edges = list(zip(path[:-1], path[1:], strict=True))
+            unknown = [e for e in edges if not self.roadmap.is_checked(*e)]
+            valid = self._edges_valid(unknown, self.resolution)
+            for (u, v), ok in zip(unknown, valid, strict=True):
+                if ok:
+                    self.roadmap.mark_valid(u, v)
+                else:
+                    self.roadmap.remove_edge(u, v)
+                    self.counters.invalid_edges += 1
+            if not all(valid):
+                continue
+            # Accept only what a four times finer check confirms.
+            fine = self._edges_valid(edges, self.resolution / VERIFY_FACTOR)
+            if all(fine):
+                return path, cost
+            for (u, v), ok in zip(edges, fine, strict=True):
+                if not ok:
+                    self.roadmap.remove_edge(u, v)
+                    self.counters.invalid_edges += 1
+
+    # --- the loop -----------------------------------------------------------------------
+
+    def run(self, budget: Budget, rng: np.random.Generator) -> EngineOutcome:
+        t0 = perf_counter()
+        deadline = t0 + budget.time if budget.time is not None else np.inf
+        cap = budget.max_samples if budget.max_samples is not None else np.iinfo(np.int64).max
+        self._add_vertices(self.start[None], np.zeros(1, dtype=int))
+        for goal in self.goal_source.initial(rng):
+            self._add_goal(np.asarray(goal, dtype=float))
+        best_cost = np.inf
+        best_path: list[int] | None = None
+        trace: list[CostPoint] = []
+        initial_time: float | None = None
+        rho_goal = self.goal_source.probability
+        searched_at = 0
+        while self.counters.samples < cap and perf_counter() < deadline:
+            n = int(min(self.batch, cap - self.counters.samples))
+            start = perf_counter()
+            goal_slots = int((rng.random(n) < rho_goal).sum()) if rho_goal > 0 else 0
+            if not self.goal_ids and rho_goal > 0:
+                goal_slots = max(goal_slots, 1)
+            qs, tags = self.sampler.sample(rng, n - goal_slots)
+            self.counters.time_sampling += perf_counter() - start
+            self.counters.samples += n
+            for _ in range(goal_slots):
+                goal = self.goal_source.draw(rng)
+                if goal is not None:
+                    self._add_goal(goal)
+            free = self._check_states(qs)
+            if free.any():
+                self._add_vertices(qs[free], tags[free])
+            # Search when the roadmap has grown by a share of its size since the last
+            # search (every batch while there is no solution): a count, so runs repeat.
+            due = best_path is None or len(self.states) - searched_at >= SEARCH_GROWTH * len(self.states)
+            if self.goal_ids and due:
+                searched_at = len(self.states)
+                found = self._search(best_cost)
+                if found is not None and found[1] < best_cost:
+                    best_path, best_cost = found
+                    now = perf_counter() - t0
+                    if initial_time is None:
+                        initial_time = now
+                    trace.append(CostPoint(time=now, cost=best_cost, samples=self.counters.samples))
+        self.counters.time_total = perf_counter() - t0
+        path = self.states[best_path] if best_path is not None else None
+        return EngineOutcome(
+            path,
+            float(best_cost) if best_path is not None else None,
+            trace,
+            self.counters,
+            initial_time,
+            [self.states[g] for g in self.goal_ids],
+            self.states[:, :2].copy(),
+        )

@@ -1,0 +1,82 @@
+"""The planner registry: a plain name -> planner class dict, with parameter files.
+
+Parameters resolve once, at the edge: the defaults of the planner's parameter model, then
+``configs/planners/NAME.yaml`` (if present), then ``--set key=value`` overrides, validated
+into the immutable parameter model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import yaml
+from pydantic import ValidationError
+
+from hsplan.config.loading import config_dir, load_yaml_mapping
+from hsplan.errors import ConfigError, UnknownNameError
+from hsplan.planning.base import Planner, PlannerParams
+from hsplan.planning.coupled import CoupledPlanner
+
+PLANNERS: dict[str, type[Planner]] = {
+    planner.name: planner for planner in sorted([CoupledPlanner], key=lambda p: p.name)
+}
+
+
+def planner_names() -> list[str]:
+    return sorted(PLANNERS)
+
+
+def planner_class(name: str) -> type[Planner]:
+    """The planner registered as ``name``; an error listing the valid names otherwise."""
+    try:
+        return PLANNERS[name]
+    except KeyError:
+        raise UnknownNameError("planner", name, PLANNERS, field="--planner") from None
+
+
+def planner_config_path(name: str) -> Path:
+    return config_dir() / "planners" / f"{name}.yaml"
+
+
+def parse_overrides(items: list[str]) -> dict[str, object]:
+    """``["k=v", ...]`` -> dict, values parsed as YAML scalars (numbers, booleans, null)."""
+    out: dict[str, object] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set expects KEY=VALUE, got '{item}'")
+        try:
+            out[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ConfigError(f"--set {key}: cannot parse value '{value}'") from None
+    return out
+
+
+def resolve_params(name: str, overrides: Mapping[str, object] | None = None) -> PlannerParams:
+    """Defaults < configs/planners/NAME.yaml < overrides, validated."""
+    cls = planner_class(name)
+    data: dict[str, object] = {}
+    path = planner_config_path(name)
+    if path.is_file():
+        data.update(load_yaml_mapping(path))
+    valid = sorted(cls.Params.model_fields)
+    for key in overrides or {}:
+        if key not in cls.Params.model_fields:
+            raise UnknownNameError(f"{name} planner parameter", key, valid, field="--set")
+    data.update(overrides or {})
+    try:
+        return cls.Params.model_validate(data)
+    except ValidationError as exc:
+        problems = "; ".join(
+            f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in exc.errors()
+        )
+        origin = f"defaults < {path} < --set" if path.is_file() else "defaults < --set"
+        raise ConfigError(
+            f"invalid parameters of planner '{name}' ({origin}): {problems} "
+            f"(valid parameters: {', '.join(valid)})"
+        ) from None
+
+
+def make_planner(name: str, overrides: Mapping[str, object] | None = None) -> Planner:
+    return planner_class(name)(resolve_params(name, overrides))

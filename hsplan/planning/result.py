@@ -1,0 +1,97 @@
+"""Typed planning results: status, path, cost trace, counters and timings.
+
+A :class:`PlanResult` serialises to JSON with one call (``model_dump_json``); failures carry a
+named :class:`PlanStatus` in the manner of MoveIt's error codes, never ``None``.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
+
+
+class PlanStatus(str, Enum):
+    """Outcome of a planning run."""
+
+    SUCCESS = "SUCCESS"  #: a collision-free path from the start to a goal configuration
+    TIMED_OUT = "TIMED_OUT"  #: the budget ended before any path was found
+    INVALID_START = "INVALID_START"  #: the start configuration collides or is out of bounds
+    GOAL_UNREACHABLE = "GOAL_UNREACHABLE"  #: no goal configuration reaches the target pose
+    INVALID_INPUT = "INVALID_INPUT"  #: a scene, robot or planner file is invalid
+
+    @property
+    def exit_code(self) -> int:
+        """The CLI's exit code: 0 path found, 1 no path within the budget, 2 bad input."""
+        if self is PlanStatus.SUCCESS:
+            return 0
+        return 1 if self is PlanStatus.TIMED_OUT else 2
+
+
+class Budget(BaseModel):
+    """When to stop: wall-clock seconds and/or a cap on drawn samples (whichever comes first)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    time: float | None = Field(default=None, gt=0, description="Wall-clock limit [s].")
+    max_samples: int | None = Field(default=None, gt=0, description="Cap on samples drawn.")
+
+    def model_post_init(self, __context: object) -> None:
+        if self.time is None and self.max_samples is None:
+            raise ValueError("a budget needs a time limit, a sample cap, or both")
+
+
+class Counters(BaseModel):
+    """Work done by a planner, and where its time went [s]."""
+
+    samples: int = 0  #: samples drawn (valid or not)
+    vertices: int = 0  #: vertices in the roadmap (valid samples, start and goals)
+    edges: int = 0  #: edges in the roadmap (lazy: most never checked)
+    state_checks: int = 0  #: configurations collision-checked
+    edge_checks: int = 0  #: edges collision-checked
+    invalid_edges: int = 0  #: edges found in collision and removed
+    searches: int = 0  #: graph searches run
+    goals: int = 0  #: goal configurations in the roadmap
+    time_sampling: float = 0.0
+    time_nearest: float = 0.0
+    time_collision: float = 0.0
+    time_search: float = 0.0
+    time_total: float = 0.0
+
+
+class CostPoint(BaseModel):
+    """One improvement of the best solution."""
+
+    time: float  #: since the start of planning [s]
+    cost: float  #: path length under the Eq. 3 metric
+    samples: int  #: samples drawn when it was found
+
+
+class PlanPath(BaseModel):
+    """Waypoints of a path; consecutive ones are joined by straight lines in C-space."""
+
+    joint_names: list[str]
+    waypoints: list[list[float]]
+
+
+class PlanResult(BaseModel):
+    """Everything ``hsplan plan`` writes."""
+
+    scene: str
+    robot: str
+    planner: str
+    parameters: dict[str, object]
+    seed: int
+    budget: Budget
+    status: PlanStatus
+    message: str = ""
+    initial_solution_time: float | None = None  #: [s]
+    final_cost: float | None = None
+    cost_trace: list[CostPoint] = Field(default_factory=list)
+    counters: Counters = Field(default_factory=Counters)
+    path: PlanPath | None = None
+    verification_resolution: float | None = None  #: resolution of the final path re-check
+    #: Base positions (n, 2) of the roadmap's vertices, for plots; not serialised.
+    _vertex_xy: Any = PrivateAttr(default=None)

@@ -1,0 +1,115 @@
+"""`hsplan plan` end to end, and the path guarantees of every registered planner."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from hsplan.cli import app
+from hsplan.planning import Budget, PlanStatus, plan, planner_names
+from hsplan.planning.lazyprm import VERIFY_FACTOR
+from hsplan.planning.verify import first_invalid_segment
+from hsplan.problem import Problem, load_problem
+from hsplan.robot.ik import pose_error
+
+from .conftest import SCENES
+
+runner = CliRunner()
+P1 = SCENES / "p1_table.yaml"
+
+
+@pytest.fixture(scope="module")
+def p1(pr2) -> Problem:  # type: ignore[no-untyped-def]
+    return load_problem(P1, robot=pr2)
+
+
+@pytest.mark.parametrize("planner", planner_names())
+def test_planner_path_properties(p1: Problem, planner: str) -> None:
+    result = plan(p1, planner, Budget(max_samples=3000), seed=1)
+    assert result.status is PlanStatus.SUCCESS, f"{planner}: {result.status} {result.message}"
+    assert result.path is not None
+    path = np.asarray(result.path.waypoints)
+    assert result.path.joint_names == p1.robot.joint_names
+    assert np.allclose(path[0], p1.start), f"{planner}: path does not begin at the start"
+    pos, rot = pose_error(p1.robot.ee_pose(path[-1]), p1.goal_pose)
+    assert pos <= 1e-3 and rot <= 1e-2, f"{planner}: path does not end at the target pose"
+    fine = 0.01 / (2 * VERIFY_FACTOR)
+    assert first_invalid_segment(p1, path, fine) is None, f"{planner}: path collides at {fine}"
+    assert all(p1.in_bounds(q) for q in path), f"{planner}: path leaves the bounds"
+    costs = [point.cost for point in result.cost_trace]
+    assert costs == sorted(costs, reverse=True), f"{planner}: cost trace increases"
+    assert result.final_cost == pytest.approx(costs[-1])
+    assert result.initial_solution_time == pytest.approx(result.cost_trace[0].time)
+
+
+def _plan(tmp_path: Path, *args: str) -> tuple[int, dict, str]:  # type: ignore[type-arg]
+    out = tmp_path / "result.json"
+    result = runner.invoke(app, ["plan", str(P1), "--out", str(out), *args])
+    data = json.loads(out.read_text()) if out.exists() else {}
+    return result.exit_code, data, result.stderr
+
+
+def test_plan_writes_json_and_is_deterministic(tmp_path: Path) -> None:
+    code, first, err = _plan(tmp_path, "--max-samples", "1500", "--seed", "3")
+    assert code == 0, err
+    assert first["status"] == "SUCCESS" and first["scene"] == "p1_table" and first["seed"] == 3
+    assert first["path"]["joint_names"][:3] == ["base_x", "base_y", "base_theta"]
+    assert first["counters"]["samples"] == 1500
+    assert first["verification_resolution"] == pytest.approx(0.01 / VERIFY_FACTOR)
+    code, second, _ = _plan(tmp_path, "--max-samples", "1500", "--seed", "3")
+    assert json.dumps(second["path"]) == json.dumps(first["path"]), "same seed, different path"
+    assert second["final_cost"] == first["final_cost"]
+
+
+def test_plan_json_stdout_and_plot(tmp_path: Path) -> None:
+    png = tmp_path / "plot.png"
+    code, data, err = _plan(tmp_path, "--max-samples", "800", "--json", "--plot", str(png))
+    assert code in (0, 1), err
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert data["planner"] == "coupled"
+
+
+def test_plan_times_out_with_exit_1(tmp_path: Path) -> None:
+    code, data, _ = _plan(tmp_path, "--max-samples", "1")
+    assert code == 1
+    assert data["status"] == "TIMED_OUT" and data["path"] is None
+
+
+def test_plan_start_in_collision_exit_2_with_status(tmp_path: Path) -> None:
+    scene = tmp_path / "bad.yaml"
+    scene.write_text(P1.read_text().replace("base: [-1.8, -1.0, 0.0]", "base: [1.9, 0.0, 0.0]"))
+    out = tmp_path / "bad.json"
+    result = runner.invoke(app, ["plan", str(scene), "--out", str(out)])
+    assert result.exit_code == 2
+    assert "start configuration collides" in result.stderr
+    assert json.loads(out.read_text())["status"] == "INVALID_START"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--planner", "nope"], "unknown planner 'nope'; valid choices: coupled"),
+        (["--set", "bogus=1"], "unknown coupled planner parameter 'bogus'; valid choices: batch, k_rrg, resolution"),
+        (["--set", "resolution=-1"], "resolution: Input should be greater than 0"),
+        (["--set", "resolution"], "--set expects KEY=VALUE"),
+        (["--time", "-3"], "--time must be positive"),
+        (["--max-samples", "0"], "--max-samples must be positive"),
+    ],
+)
+def test_plan_refuses_bad_flags(tmp_path: Path, args: list[str], message: str) -> None:
+    result = runner.invoke(app, ["plan", str(P1), "--out", str(tmp_path / "r.json"), *args])
+    assert result.exit_code == 2, result.stderr
+    assert message in result.stderr
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_planners_lists_parameters() -> None:
+    result = runner.invoke(app, ["planners", "--json"])
+    assert result.exit_code == 0
+    rows = {row["name"]: row for row in json.loads(result.stdout)}
+    assert set(rows) == set(planner_names())
+    assert rows["coupled"]["parameters"]["resolution"]["value"] == 0.01
