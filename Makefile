@@ -16,6 +16,7 @@ venv: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/hsplan validate scenes/*.yaml
+	$(BIN)/hsplan plan scenes/p1_table.yaml --planner coupled --time 10 --plot results/p1_table-coupled-0.png
 
 lint: $(STAMP)
 	$(BIN)/ruff check hsplan tests benchmarks
@@ -31,6 +32,7 @@ test: lint typecheck pytest
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/collision.py
+	$(BIN)/python benchmarks/engine.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .mypy_cache .pytest_cache .ruff_cache
