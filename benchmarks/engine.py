@@ -28,23 +28,33 @@ def report(title: str, result) -> None:  # type: ignore[no-untyped-def]
     }
     other = c.time_total - sum(parts.values())
     print(f"\n{title}: {result.status.value}, {c.time_total:.2f} s")
-    print(f"  samples {c.samples}, vertices {c.vertices}, edges {c.edges}, edge checks {c.edge_checks}, "
-          f"searches {c.searches}, state checks {c.state_checks}")
-    print(f"  samples/s {c.samples / c.time_total:,.0f}   nearest-neighbour queries/s "
-          f"{c.vertices / max(c.time_nearest, 1e-9):,.0f}   state checks/s (in collision time) "
-          f"{c.state_checks / max(c.time_collision, 1e-9):,.0f}")
+    print(
+        f"  samples {c.samples}, vertices {c.vertices}, edges {c.edges}, edge checks {c.edge_checks}, "
+        f"searches {c.searches}, state checks {c.state_checks}"
+    )
+    print(
+        f"  samples/s {c.samples / c.time_total:,.0f}   nearest-neighbour queries/s "
+        f"{c.vertices / max(c.time_nearest, 1e-9):,.0f}   state checks/s (in collision time) "
+        f"{c.state_checks / max(c.time_collision, 1e-9):,.0f}"
+    )
     for name, seconds in [*parts.items(), ("roadmap bookkeeping (other)", other)]:
         print(f"  {name:<30} {seconds:7.2f} s  {100 * seconds / c.time_total:5.1f} %")
     nn_search = c.time_nearest + c.time_search
     verdict = "below" if nn_search < c.time_collision else "ABOVE"
-    print(f"  nearest neighbours + search = {nn_search:.2f} s, {verdict} collision checking "
-          f"({c.time_collision:.2f} s)")
+    print(
+        f"  nearest neighbours + search = {nn_search:.2f} s, {verdict} collision checking "
+        f"({c.time_collision:.2f} s)"
+    )
     if result.final_cost is not None:
-        print(f"  initial solution {result.initial_solution_time:.2f} s, final cost {result.final_cost:.3f}")
+        print(
+            f"  initial solution {result.initial_solution_time:.2f} s, final cost {result.final_cost:.3f}"
+        )
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--scene", default=str(ROOT / "scenes/p3_shelf.yaml"))
     parser.add_argument("--planner", default="coupled")
     parser.add_argument("--time", type=float, default=10.0)
@@ -52,10 +62,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     problem = load_problem(args.scene, seed=args.seed)
-    report(f"{args.planner} on {problem.name}, {args.time:g} s budget",
-           plan(problem, args.planner, Budget(time=args.time), args.seed))
-    report(f"{args.planner} on {problem.name}, {args.samples} samples",
-           plan(problem, args.planner, Budget(max_samples=args.samples), args.seed))
+    report(
+        f"{args.planner} on {problem.name}, {args.time:g} s budget",
+        plan(problem, args.planner, Budget(time=args.time), args.seed),
+    )
+    report(
+        f"{args.planner} on {problem.name}, {args.samples} samples",
+        plan(problem, args.planner, Budget(max_samples=args.samples), args.seed),
+    )
 
 
 if __name__ == "__main__":

@@ -16,7 +16,9 @@ from hsplan.problem import load_problem
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("scenes", nargs="+")
     parser.add_argument("--planner", default="coupled")
     parser.add_argument("--time", type=float, default=30.0)
@@ -24,8 +26,12 @@ def main() -> None:
     args = parser.parse_args()
     for scene in args.scenes:
         problem = load_problem(scene)
-        print(f"\n{problem.name}: {args.planner}, {args.time:g} s budget, seeds 0..{args.seeds - 1}")
-        print(f"  {'seed':>4} {'status':>10} {'init s':>8} {'first cost':>10} {'final cost':>10} {'improved':>8} {'vertices':>9}")
+        print(
+            f"\n{problem.name}: {args.planner}, {args.time:g} s budget, seeds 0..{args.seeds - 1}"
+        )
+        print(
+            f"  {'seed':>4} {'status':>10} {'init s':>8} {'first cost':>10} {'final cost':>10} {'improved':>8} {'vertices':>9}"
+        )
         solved = improved = 0
         inits, finals = [], []
         for seed in range(args.seeds):
@@ -41,11 +47,15 @@ def main() -> None:
             first = f"{costs[0]:.3f}" if costs else "-"
             final = f"{r.final_cost:.3f}" if r.final_cost is not None else "-"
             init = f"{r.initial_solution_time:.2f}" if r.initial_solution_time is not None else "-"
-            print(f"  {seed:>4} {r.status.value:>10} {init:>8} {first:>10} {final:>10} {len(costs) - 1:>8} {r.counters.vertices:>9}")
+            print(
+                f"  {seed:>4} {r.status.value:>10} {init:>8} {first:>10} {final:>10} {len(costs) - 1:>8} {r.counters.vertices:>9}"
+            )
         mean_init = sum(inits) / len(inits) if inits else float("nan")
         mean_final = sum(finals) / len(finals) if finals else float("nan")
-        print(f"  solved {solved}/{args.seeds}, cost improved after the first solution in {improved}/{args.seeds}, "
-              f"mean initial time {mean_init:.2f} s, mean final cost {mean_final:.3f}")
+        print(
+            f"  solved {solved}/{args.seeds}, cost improved after the first solution in {improved}/{args.seeds}, "
+            f"mean initial time {mean_init:.2f} s, mean final cost {mean_final:.3f}"
+        )
 
 
 if __name__ == "__main__":

@@ -7,13 +7,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon, Rectangle  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon, Rectangle
 
-from hsplan.io import write_atomic  # noqa: E402
-from hsplan.planning.result import PlanResult  # noqa: E402
-from hsplan.problem import Problem  # noqa: E402
+from hsplan.io import write_atomic
+from hsplan.planning.result import PlanResult
+from hsplan.problem import Problem
 
 
 def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: float = 0.1) -> Path:
@@ -28,19 +28,31 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
         bins = [np.arange(ws.x[0], ws.x[1] + cell, cell), np.arange(ws.y[0], ws.y[1] + cell, cell)]
         density, xe, ye = np.histogram2d(xy[:, 0], xy[:, 1], bins=bins)
         image = ax.imshow(
-            density.T, origin="lower", extent=(xe[0], xe[-1], ye[0], ye[-1]), cmap="Greens",
-            alpha=0.8, interpolation="nearest",
+            density.T,
+            origin="lower",
+            extent=(xe[0], xe[-1], ye[0], ye[-1]),
+            cmap="Greens",
+            alpha=0.8,
+            interpolation="nearest",
         )
         fig.colorbar(image, ax=ax, shrink=0.7, label=f"roadmap vertices per {cell:g} m cell")
-    ax.add_patch(Rectangle((ws.x[0], ws.y[0]), ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], fill=False, lw=1.5))
+    ax.add_patch(
+        Rectangle((ws.x[0], ws.y[0]), ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], fill=False, lw=1.5)
+    )
     for shape in problem.checker.shapes:
         ax.add_patch(Polygon(shape.footprint, closed=True, color="0.35", alpha=0.7))
     if result.path is not None:
         waypoints = np.asarray(result.path.waypoints)
         ax.plot(waypoints[:, 0], waypoints[:, 1], "-", color="tab:blue", lw=2, label="base path")
         ax.quiver(
-            waypoints[:, 0], waypoints[:, 1], np.cos(waypoints[:, 2]), np.sin(waypoints[:, 2]),
-            color="tab:blue", angles="xy", scale=25, width=0.004,
+            waypoints[:, 0],
+            waypoints[:, 1],
+            np.cos(waypoints[:, 2]),
+            np.sin(waypoints[:, 2]),
+            color="tab:blue",
+            angles="xy",
+            scale=25,
+            width=0.004,
         )
     ax.plot(*problem.start[:2], "o", color="tab:green", ms=10, label="start")
     ax.plot(*problem.goal[:2], "s", color="tab:red", ms=9, label="goal base")

@@ -73,14 +73,19 @@ BAD_INPUTS = {
     "unknown key": (_set("colour", "red"), "field 'colour': unknown key"),
     "schema violation": (_set("obstacles.0.size", [0.6, 1.2, -1.0]), "field 'obstacles.0.size.2'"),
     "missing mesh": (
-        lambda d: d["obstacles"].append({"name": "m", "type": "mesh", "file": "absent.stl", "position": [0, 0, 0]}),
+        lambda d: d["obstacles"].append(
+            {"name": "m", "type": "mesh", "file": "absent.stl", "position": [0, 0, 0]}
+        ),
         "obstacle 'm': field 'file': mesh file",
     ),
     "start in collision": (
         _set("start.base", [1.9, 0.0, 0.0]),
         "field 'start': the start configuration collides: base_link <-> table_top",
     ),
-    "start out of bounds": (_set("start.base", [-3.0, 0.0, 0.0]), "base_x = -3 is outside its bounds"),
+    "start out of bounds": (
+        _set("start.base", [-3.0, 0.0, 0.0]),
+        "base_x = -3 is outside its bounds",
+    ),
     "target outside workspace": (
         _set("goal.position", [9.0, 0.0, 0.8]),
         "field 'goal.position': target (9, 0) lies outside the workspace",

@@ -69,7 +69,9 @@ def test_bad_field_value_names_path(tmp_path: Path) -> None:
     data = yaml.safe_load((SCENES / "p1_table.yaml").read_text())
     data["obstacles"][0]["size"] = [0.6, -1.0, 0.05]
     path = _write(tmp_path, yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match=r"field 'obstacles\.0\.size\.1': Input should be greater than 0"):
+    with pytest.raises(
+        ConfigError, match=r"field 'obstacles\.0\.size\.1': Input should be greater than 0"
+    ):
         load_scene(path)
 
 
@@ -77,13 +79,16 @@ def test_unknown_obstacle_type_lists_choices(tmp_path: Path) -> None:
     data = yaml.safe_load((SCENES / "p1_table.yaml").read_text())
     data["obstacles"][0]["type"] = "cone"
     path = _write(tmp_path, yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match="unknown obstacle type 'cone'; valid choices: box, cylinder, mesh, sphere"):
+    with pytest.raises(
+        ConfigError,
+        match="unknown obstacle type 'cone'; valid choices: box, cylinder, mesh, sphere",
+    ):
         load_scene(path)
 
 
 def test_workspace_must_be_ordered(tmp_path: Path) -> None:
     path = _p1(tmp_path, {"workspace": {"x": [2.0, -2.0], "y": [-1.0, 1.0]}})
-    with pytest.raises(ConfigError, match="lower bound 2.0 is not below -2.0"):
+    with pytest.raises(ConfigError, match=r"lower bound 2\.0 is not below -2\.0"):
         load_scene(path)
 
 

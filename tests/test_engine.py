@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -51,13 +53,15 @@ def _engine(checker: PointChecker, batch: int = 16) -> LazyPRMStar:
     )
 
 
-def _path_is_free(path: np.ndarray, boxes: list[tuple[np.ndarray, np.ndarray]], margin: float) -> bool:
+def _path_is_free(
+    path: np.ndarray, boxes: list[tuple[np.ndarray, np.ndarray]], margin: float
+) -> bool:
     """No segment enters a box deeper than ``margin``: edges are checked at discrete steps,
     so a segment may clip a corner by less than the verification step (0.005 / 4 here)."""
     eroded = PointChecker([(lo + margin, hi - margin) for lo, hi in boxes])
     return all(
         eroded.are_free(edge_points(a, b, 1e-5, WEIGHTS, WRAPS)).all()
-        for a, b in zip(path[:-1], path[1:], strict=True)
+        for a, b in itertools.pairwise(path)
     )
 
 
@@ -87,18 +91,26 @@ def test_invalid_edges_are_removed_and_trace_improves() -> None:
     assert outcome.counters.invalid_edges > 0, "the straight start-goal edges must be found invalid"
     costs = [p.cost for p in outcome.trace]
     assert costs == sorted(costs, reverse=True) and len(set(costs)) == len(costs)
-    assert outcome.counters.edge_checks < outcome.counters.edges / 10, "edges must be checked lazily"
+    assert outcome.counters.edge_checks < outcome.counters.edges / 10, (
+        "edges must be checked lazily"
+    )
 
 
 def test_no_path_when_goal_is_walled_in() -> None:
-    box = [(np.array([0.8, 0.0]), np.array([1.0, 0.05])), (np.array([0.8, 0.15]), np.array([1.0, 0.2])),
-           (np.array([0.75, 0.0]), np.array([0.85, 0.2]))]
+    box = [
+        (np.array([0.8, 0.0]), np.array([1.0, 0.05])),
+        (np.array([0.8, 0.15]), np.array([1.0, 0.2])),
+        (np.array([0.75, 0.0]), np.array([0.85, 0.2])),
+    ]
     outcome = _engine(PointChecker(box)).run(Budget(max_samples=1000), np.random.default_rng(0))
     assert outcome.path is None and outcome.cost is None and outcome.initial_time is None
 
 
 def test_same_seed_same_result() -> None:
-    runs = [_engine(PointChecker([WALL])).run(Budget(max_samples=800), np.random.default_rng(9)) for _ in range(2)]
+    runs = [
+        _engine(PointChecker([WALL])).run(Budget(max_samples=800), np.random.default_rng(9))
+        for _ in range(2)
+    ]
     assert runs[0].path is not None and runs[1].path is not None
     assert np.array_equal(runs[0].path, runs[1].path)
     assert runs[0].cost == runs[1].cost
@@ -126,4 +138,6 @@ def test_roadmap_and_sets() -> None:
 
 def test_k_grows_logarithmically() -> None:
     assert k_for(1, 2 * np.e) == 4
-    assert k_for(1000, 1.5 * np.e + np.e / 10) == int(np.ceil((1.5 * np.e + np.e / 10) * np.log(1001)))
+    assert k_for(1000, 1.5 * np.e + np.e / 10) == int(
+        np.ceil((1.5 * np.e + np.e / 10) * np.log(1001))
+    )

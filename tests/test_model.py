@@ -2,19 +2,32 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from hsplan.robot.ik import pose_error, solve_ik
-from hsplan.robot.metric import difference, distance, edge_points, interpolate, path_length, wrap_angle
+from hsplan.robot.metric import (
+    difference,
+    distance,
+    edge_points,
+    interpolate,
+    path_length,
+    wrap_angle,
+)
 from hsplan.robot.model import RobotModel
 
 
 def _random_configs(robot: RobotModel, n: int, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    base = np.column_stack([rng.uniform(-2.5, 2.5, n), rng.uniform(-2, 2, n), rng.uniform(-np.pi, np.pi, n)])
-    return np.column_stack([base, rng.uniform(robot.arm_lower, robot.arm_upper, (n, len(robot.arm_joints)))])
+    base = np.column_stack(
+        [rng.uniform(-2.5, 2.5, n), rng.uniform(-2, 2, n), rng.uniform(-np.pi, np.pi, n)]
+    )
+    return np.column_stack(
+        [base, rng.uniform(robot.arm_lower, robot.arm_upper, (n, len(robot.arm_joints)))]
+    )
 
 
 def test_layout(pr2: RobotModel) -> None:
@@ -61,7 +74,9 @@ def test_metric_weights_follow_the_model(pr2: RobotModel) -> None:
 
 def test_wrap_and_difference() -> None:
     wraps = np.array([False, True])
-    assert np.allclose(wrap_angle(np.array([np.pi, -np.pi, 3 * np.pi / 2])), [-np.pi, -np.pi, -np.pi / 2])
+    assert np.allclose(
+        wrap_angle(np.array([np.pi, -np.pi, 3 * np.pi / 2])), [-np.pi, -np.pi, -np.pi / 2]
+    )
     a, b = np.array([0.0, 3.0]), np.array([1.0, -3.0])
     # The wrapping entry goes the short way: from 3 to -3 is +0.283, not -6.
     assert np.allclose(difference(a, b, wraps), [1.0, 2 * np.pi - 6.0])
@@ -88,7 +103,7 @@ def test_interpolation_wraps_the_short_way() -> None:
 
 def test_edge_points_resolution(pr2: RobotModel) -> None:
     qs = _random_configs(pr2, 20, seed=2)
-    for a, b in zip(qs[:-1], qs[1:], strict=True):
+    for a, b in itertools.pairwise(qs):
         points = edge_points(a, b, 0.05, pr2.weights, pr2.wraps)
         steps = distance(points[:-1], points[1:], pr2.weights, pr2.wraps)
         assert steps.max() <= 0.05 + 1e-9

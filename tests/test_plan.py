@@ -93,7 +93,10 @@ def test_plan_start_in_collision_exit_2_with_status(tmp_path: Path) -> None:
     ("args", "message"),
     [
         (["--planner", "nope"], "unknown planner 'nope'; valid choices: coupled"),
-        (["--set", "bogus=1"], "unknown coupled planner parameter 'bogus'; valid choices: batch, k_rrg, resolution"),
+        (
+            ["--set", "bogus=1"],
+            "unknown coupled planner parameter 'bogus'; valid choices: batch, k_rrg, resolution",
+        ),
         (["--set", "resolution=-1"], "resolution: Input should be greater than 0"),
         (["--set", "resolution"], "--set expects KEY=VALUE"),
         (["--time", "-3"], "--time must be positive"),

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from time import perf_counter
 from typing import Annotated, Any
@@ -15,7 +15,13 @@ from rich.text import Text
 
 from hsplan import __version__
 from hsplan.cli.output import EXIT_BAD_INPUT, console, print_json, report_error, user_errors
-from hsplan.config.loading import load_model, load_robot_config, load_scene, robot_config_dir, robot_names
+from hsplan.config.loading import (
+    load_model,
+    load_robot_config,
+    load_scene,
+    robot_config_dir,
+    robot_names,
+)
 from hsplan.config.robot import RobotConfig
 from hsplan.config.scene import Scene
 from hsplan.errors import (
@@ -28,10 +34,11 @@ from hsplan.errors import (
 from hsplan.problem import Problem, build_problem, load_problem
 from hsplan.robot.model import RobotModel
 
+
 class Table(RichTable):
     """A rich table whose cells are literal text (scene data may contain brackets)."""
 
-    def add_row(self, *cells: Any, **kwargs: Any) -> None:  # type: ignore[override]
+    def add_row(self, *cells: Any, **kwargs: Any) -> None:
         super().add_row(*(Text(c) if isinstance(c, str) else c for c in cells), **kwargs)
 
 
@@ -89,7 +96,9 @@ def problem_summary(problem: Problem, seconds: float) -> dict[str, Any]:
 def validate(
     scenes: Annotated[list[Path], typer.Argument(help="Scene YAML files.", show_default=False)],
     seed: Annotated[int, typer.Option(help="Seed of goal resolution by IK.")] = 0,
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a summary.")] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print JSON instead of a summary.")
+    ] = False,
 ) -> None:
     """Load each scene and its robot, check the start and resolve the goal."""
     robots: dict[Path, RobotModel] = {}
@@ -99,14 +108,18 @@ def validate(
         start = perf_counter()
         try:
             scene = load_scene(path)
-            config, config_path = load_robot_config(scene.robot, relative_to=path.parent, source=path)
+            config, config_path = load_robot_config(
+                scene.robot, relative_to=path.parent, source=path
+            )
             key = config_path.resolve()
             if key not in robots:
                 robots[key] = RobotModel(config, config_path)
             problem = build_problem(scene, path, seed=seed, robot=robots[key])
         except HsplanError as error:
             failures += 1
-            records.append({"file": str(path), "error": str(error), "error_type": type(error).__name__})
+            records.append(
+                {"file": str(path), "error": str(error), "error_type": type(error).__name__}
+            )
             if not as_json:
                 report_error(error)
             continue
@@ -128,7 +141,12 @@ def _print_validation(records: list[dict[str, Any]]) -> None:
     for r in records:
         goal = f"found ({r['goal_method']}, {r['goal_base_samples']} base poses)"
         table.add_row(
-            r["scene"], r["robot"], str(r["dof"]), str(r["obstacles"]), "valid", goal,
+            r["scene"],
+            r["robot"],
+            str(r["dof"]),
+            str(r["obstacles"]),
+            "valid",
+            goal,
             f"{r['seconds']:.2f}",
         )
     console().print(table)
@@ -141,12 +159,38 @@ def robot_details(robot: RobotModel) -> dict[str, Any]:
     """What ``hsplan robots --show`` reports (JSON-ready)."""
     config = robot.config
     joints = [
-        {"name": "base_x", "kind": "base", "lower": None, "upper": None, "weight": robot.weights[0]},
-        {"name": "base_y", "kind": "base", "lower": None, "upper": None, "weight": robot.weights[1]},
-        {"name": "base_theta", "kind": "continuous", "lower": -np.pi, "upper": np.pi, "weight": robot.weights[2]},
+        {
+            "name": "base_x",
+            "kind": "base",
+            "lower": None,
+            "upper": None,
+            "weight": robot.weights[0],
+        },
+        {
+            "name": "base_y",
+            "kind": "base",
+            "lower": None,
+            "upper": None,
+            "weight": robot.weights[1],
+        },
+        {
+            "name": "base_theta",
+            "kind": "continuous",
+            "lower": -np.pi,
+            "upper": np.pi,
+            "weight": robot.weights[2],
+        },
     ]
     for joint, weight in zip(robot.arm_joints, robot.weights[3:], strict=True):
-        joints.append({"name": joint.name, "kind": joint.kind, "lower": joint.lower, "upper": joint.upper, "weight": weight})
+        joints.append(
+            {
+                "name": joint.name,
+                "kind": joint.kind,
+                "lower": joint.lower,
+                "upper": joint.upper,
+                "weight": weight,
+            }
+        )
     return {
         "name": robot.name,
         "description": config.description,
@@ -155,7 +199,10 @@ def robot_details(robot: RobotModel) -> dict[str, Any]:
         "srdf": str(robot.srdf_path) if robot.srdf_path else None,
         "dof": robot.dof,
         "end_effector": config.end_effector,
-        "joints": [{k: (float(v) if isinstance(v, np.floating) else v) for k, v in j.items()} for j in joints],
+        "joints": [
+            {k: (float(v) if isinstance(v, np.floating) else v) for k, v in j.items()}
+            for j in joints
+        ],
         "postures": config.postures,
         "locked_joints": robot.locked_values,
         "self_collision_pairs": len(robot.geom_model.collisionPairs),
@@ -178,11 +225,17 @@ def robots(
             else:
                 _print_robot(details)
             return
-        rows = []
+        rows: list[dict[str, Any]] = []
         for name in robot_names():
             config = load_model(robot_config_dir() / f"{name}.yaml", RobotConfig)
-            rows.append({"name": name, "dof": config.dof, "description": config.description,
-                         "postures": sorted(config.postures)})
+            rows.append(
+                {
+                    "name": name,
+                    "dof": config.dof,
+                    "description": config.description,
+                    "postures": sorted(config.postures),
+                }
+            )
     if as_json:
         print_json(rows)
         return
@@ -200,8 +253,10 @@ def _print_robot(details: dict[str, Any]) -> None:
     out.print(f"  config: {details['file']}")
     out.print(f"  URDF: {details['urdf']}")
     out.print(f"  SRDF: {details['srdf']}")
-    out.print(f"  end effector: {details['end_effector']}; {details['bodies']} collision bodies, "
-              f"{details['self_collision_pairs']} self-collision pairs after the SRDF")
+    out.print(
+        f"  end effector: {details['end_effector']}; {details['bodies']} collision bodies, "
+        f"{details['self_collision_pairs']} self-collision pairs after the SRDF"
+    )
     table = Table(title="planned degrees of freedom (Eq. 3 weights)")
     for column in ("#", "joint", "kind", "lower", "upper", "weight"):
         table.add_column(column)
@@ -216,7 +271,9 @@ def _print_robot(details: dict[str, Any]) -> None:
     for name, values in details["postures"].items():
         postures.add_row(name, ", ".join(f"{v:.4f}" for v in values))
     out.print(postures)
-    out.print("  locked joints: " + ", ".join(f"{k}={v:.4g}" for k, v in details["locked_joints"].items()))
+    out.print(
+        "  locked joints: " + ", ".join(f"{k}={v:.4g}" for k, v in details["locked_joints"].items())
+    )
 
 
 # --- plan ---------------------------------------------------------------------------------
@@ -227,20 +284,31 @@ DEFAULT_PLANNER = "coupled"
 @app.command()
 def plan(
     scene: Annotated[Path, typer.Argument(help="Scene YAML file.", show_default=False)],
-    planner: Annotated[str, typer.Option(help="Planner name (see `hsplan planners`).")] = DEFAULT_PLANNER,
+    planner: Annotated[
+        str, typer.Option(help="Planner name (see `hsplan planners`).")
+    ] = DEFAULT_PLANNER,
     time: Annotated[
-        float | None, typer.Option("--time", help="Wall-clock budget [s] (default 30 without --max-samples).")
+        float | None,
+        typer.Option("--time", help="Wall-clock budget [s] (default 30 without --max-samples)."),
     ] = None,
-    max_samples: Annotated[int | None, typer.Option(help="Cap on samples drawn (deterministic budget).")] = None,
+    max_samples: Annotated[
+        int | None, typer.Option(help="Cap on samples drawn (deterministic budget).")
+    ] = None,
     seed: Annotated[int, typer.Option(help="Seed of every random choice.")] = 0,
     out: Annotated[
-        Path | None, typer.Option(help="Result JSON file (default results/<scene>-<planner>-<seed>.json).")
+        Path | None,
+        typer.Option(help="Result JSON file (default results/<scene>-<planner>-<seed>.json)."),
     ] = None,
-    plot: Annotated[Path | None, typer.Option(help="Also write a top-down PNG of the result.")] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Also write a top-down PNG of the result.")
+    ] = None,
     set_: Annotated[
-        list[str] | None, typer.Option("--set", help="Planner parameter override KEY=VALUE (repeatable).")
+        list[str] | None,
+        typer.Option("--set", help="Planner parameter override KEY=VALUE (repeatable)."),
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the result JSON instead of a summary.")] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the result JSON instead of a summary.")
+    ] = False,
 ) -> None:
     """Plan a path for a scene; write the path and statistics as JSON.
 
@@ -258,17 +326,32 @@ def plan(
             raise ConfigError(f"--time must be positive, got {time}")
         if max_samples is not None and max_samples <= 0:
             raise ConfigError(f"--max-samples must be positive, got {max_samples}")
-        budget = Budget(time=time if time is not None or max_samples is not None else 30.0, max_samples=max_samples)
+        budget = Budget(
+            time=time if time is not None or max_samples is not None else 30.0,
+            max_samples=max_samples,
+        )
     try:
         problem = load_problem(scene, seed=seed)
     except ProblemError as error:
         report_error(error)
-        status = PlanStatus.INVALID_START if isinstance(error, StartInCollisionError) else (
-            PlanStatus.GOAL_UNREACHABLE if isinstance(error, GoalUnreachableError) else PlanStatus.INVALID_INPUT
+        status = (
+            PlanStatus.INVALID_START
+            if isinstance(error, StartInCollisionError)
+            else (
+                PlanStatus.GOAL_UNREACHABLE
+                if isinstance(error, GoalUnreachableError)
+                else PlanStatus.INVALID_INPUT
+            )
         )
         failed = PlanResult(
-            scene=scene.stem, robot="", planner=planner, parameters=params.model_dump(), seed=seed,
-            budget=budget, status=status, message=str(error),
+            scene=scene.stem,
+            robot="",
+            planner=planner,
+            parameters=params.model_dump(),
+            seed=seed,
+            budget=budget,
+            status=status,
+            message=str(error),
         )
         with user_errors():
             _emit(failed, out, scene.stem, as_json)
@@ -291,7 +374,11 @@ def plan(
 def _emit(result: Any, out: Path | None, scene_name: str, as_json: bool) -> Path:
     from hsplan.io import write_atomic
 
-    target = out if out is not None else Path("results") / f"{scene_name}-{result.planner}-{result.seed}.json"
+    target = (
+        out
+        if out is not None
+        else Path("results") / f"{scene_name}-{result.planner}-{result.seed}.json"
+    )
     text = result.model_dump_json(indent=2)
     write_atomic(target, text + "\n")
     if as_json:
@@ -302,7 +389,10 @@ def _emit(result: Any, out: Path | None, scene_name: str, as_json: bool) -> Path
 def _print_plan(result: Any, target: Path, plot: Path | None) -> None:
     out = console()
     c = result.counters
-    out.print(f"{result.scene} / {result.planner} / seed {result.seed}: {result.status.value}", markup=False)
+    out.print(
+        f"{result.scene} / {result.planner} / seed {result.seed}: {result.status.value}",
+        markup=False,
+    )
     if result.initial_solution_time is not None:
         out.print(
             f"  initial solution {result.initial_solution_time:.2f} s, final cost {result.final_cost:.3f} "
@@ -329,19 +419,21 @@ def planners(
     """List the registered planners with their parameters and defaults."""
     from hsplan.planning.registry import PLANNERS, planner_config_path, resolve_params
 
-    rows = []
+    rows: list[dict[str, Any]] = []
     with user_errors():
         for name, cls in PLANNERS.items():
             params = resolve_params(name)
-            rows.append({
-                "name": name,
-                "summary": cls.summary,
-                "config": str(planner_config_path(name)),
-                "parameters": {
-                    key: {"value": getattr(params, key), "description": field.description or ""}
-                    for key, field in cls.Params.model_fields.items()
-                },
-            })
+            rows.append(
+                {
+                    "name": name,
+                    "summary": cls.summary,
+                    "config": str(planner_config_path(name)),
+                    "parameters": {
+                        key: {"value": getattr(params, key), "description": field.description or ""}
+                        for key, field in cls.Params.model_fields.items()
+                    },
+                }
+            )
     if as_json:
         print_json(rows)
         return
@@ -358,7 +450,7 @@ def planners(
 # --- schema -------------------------------------------------------------------------------
 
 
-class SchemaKind(str, Enum):
+class SchemaKind(StrEnum):
     scene = "scene"
     robot = "robot"
 

@@ -106,7 +106,9 @@ def load_yaml_mapping(path: str | Path) -> dict[str, Any]:
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise ConfigError(f"expected a mapping at the top level, got {type(data).__name__}", source=path)
+        raise ConfigError(
+            f"expected a mapping at the top level, got {type(data).__name__}", source=path
+        )
     return data
 
 

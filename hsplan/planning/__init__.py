@@ -35,7 +35,12 @@ def plan(
         problem_text = _path_problem(problem, path, resolution)
         if problem_text:
             return result.model_copy(
-                update={"status": PlanStatus.TIMED_OUT, "path": None, "final_cost": None, "message": problem_text}
+                update={
+                    "status": PlanStatus.TIMED_OUT,
+                    "path": None,
+                    "final_cost": None,
+                    "message": problem_text,
+                }
             )
         result = result.model_copy(update={"verification_resolution": resolution})
     return result

@@ -47,7 +47,12 @@ class Planner(ABC):
 
 
 def result_from_outcome(
-    planner: Planner, problem: Problem, budget: Budget, seed: int, outcome: EngineOutcome, resolution: float
+    planner: Planner,
+    problem: Problem,
+    budget: Budget,
+    seed: int,
+    outcome: EngineOutcome,
+    resolution: float,
 ) -> PlanResult:
     """Wrap an engine outcome into the typed, JSON-ready result."""
     found = outcome.path is not None

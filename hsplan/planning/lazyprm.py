@@ -11,6 +11,7 @@ times finer before it is accepted.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 from time import perf_counter
 from typing import Protocol
@@ -94,7 +95,9 @@ class LazyPRMStar:
             self.roadmap.add_vertex()
             self.sets.add()
         # All candidate edges of the batch at once: costs in one vectorised call.
-        vs = np.concatenate([np.full(len(near), v) for v, near in zip(ids, neighbours, strict=True)])
+        vs = np.concatenate(
+            [np.full(len(near), v) for v, near in zip(ids, neighbours, strict=True)]
+        )
         us = np.concatenate(neighbours).astype(int) if neighbours else np.zeros(0, dtype=int)
         keep = vs != us
         vs, us = vs[keep], us[keep]
@@ -126,7 +129,9 @@ class LazyPRMStar:
         """Check edges at ``resolution``, all of them in one batch of interior states."""
         points, owners = [], []
         for k, (u, v) in enumerate(edges):
-            inner = edge_points(self.states[u], self.states[v], resolution, self.weights, self.wraps)[1:-1]
+            inner = edge_points(
+                self.states[u], self.states[v], resolution, self.weights, self.wraps
+            )[1:-1]
             points.append(inner)
             owners.append(np.full(len(inner), k))
         self.counters.edge_checks += len(edges)
@@ -156,7 +161,7 @@ class LazyPRMStar:
             if found is None:
                 return None
             path, cost = found
-            edges = list(zip(path[:-1], path[1:], strict=True))
+            edges = list(itertools.pairwise(path))
             unknown = [e for e in edges if not self.roadmap.is_checked(*e)]
             valid = self._edges_valid(unknown, self.resolution)
             for (u, v), ok in zip(unknown, valid, strict=True):
@@ -201,15 +206,17 @@ class LazyPRMStar:
             self.counters.time_sampling += perf_counter() - start
             self.counters.samples += n
             for _ in range(goal_slots):
-                goal = self.goal_source.draw(rng)
-                if goal is not None:
-                    self._add_goal(goal)
+                drawn = self.goal_source.draw(rng)
+                if drawn is not None:
+                    self._add_goal(drawn)
             free = self._check_states(qs)
             if free.any():
                 self._add_vertices(qs[free], tags[free])
             # Search when the roadmap has grown by a share of its size since the last
             # search (every batch while there is no solution): a count, so runs repeat.
-            due = best_path is None or len(self.states) - searched_at >= SEARCH_GROWTH * len(self.states)
+            due = best_path is None or len(self.states) - searched_at >= SEARCH_GROWTH * len(
+                self.states
+            )
             if self.goal_ids and due:
                 searched_at = len(self.states)
                 found = self._search(best_cost)

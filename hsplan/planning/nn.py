@@ -39,7 +39,9 @@ class NearestNeighbors:
         self._points = np.vstack([self._points, self.embed(qs)])
         # Rebuilding costs O(n log n) but keeps brute force over the buffer cheap.
         if len(self._points) - self._tree_size >= self.buffer:
-            self._tree = cKDTree(self._points, boxsize=self.period, balanced_tree=False, leafsize=40)
+            self._tree = cKDTree(
+                self._points, boxsize=self.period, balanced_tree=False, leafsize=40
+            )
             self._tree_size = len(self._points)
             self.rebuilds += 1
 

@@ -6,14 +6,13 @@ named :class:`PlanStatus` in the manner of MoveIt's error codes, never ``None``.
 
 from __future__ import annotations
 
-from enum import Enum
-
+from enum import StrEnum
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
 
-class PlanStatus(str, Enum):
+class PlanStatus(StrEnum):
     """Outcome of a planning run."""
 
     SUCCESS = "SUCCESS"  #: a collision-free path from the start to a goal configuration
