@@ -18,6 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
+from hsplan.planning.arrays import GrowingArray
 from hsplan.planning.graph import DisjointSets, Roadmap
 from hsplan.planning.parts import Connector, GoalSource, Sampler
 from hsplan.planning.result import Budget, CostPoint, Counters
@@ -78,9 +79,14 @@ class LazyPRMStar:
         self.batch = batch
         self.roadmap = Roadmap()
         self.sets = DisjointSets()
-        self.states = np.empty((0, len(start)))
+        self._states = GrowingArray(len(start))
         self.goal_ids: list[int] = []
         self.counters = Counters()
+
+    @property
+    def states(self) -> np.ndarray:
+        """Configurations of all vertices (n, dof), by vertex index."""
+        return self._states.view()
 
     # --- building the roadmap ---------------------------------------------------------------
 
@@ -89,7 +95,7 @@ class LazyPRMStar:
         start = perf_counter()
         neighbours = self.connector.add(states, tags, first)
         self.counters.time_nearest += perf_counter() - start
-        self.states = np.vstack([self.states, states])
+        self._states.extend(states)
         ids = list(range(first, first + len(states)))
         for _ in ids:
             self.roadmap.add_vertex()

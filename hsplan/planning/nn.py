@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hsplan.planning.arrays import GrowingArray
+
 
 class NearestNeighbors:
     """Exact k-nearest-neighbour queries over a growing set of configurations."""
@@ -21,13 +23,17 @@ class NearestNeighbors:
         self.wraps = np.asarray(wraps, dtype=bool)
         self.period = np.where(self.wraps, 2.0 * np.pi * self.weights, 0.0)
         self.buffer = buffer
-        self._points = np.empty((0, len(weights)))
+        self._store = GrowingArray(len(weights))
         self._tree: cKDTree | None = None
         self._tree_size = 0
         self.rebuilds = 0
 
     def __len__(self) -> int:
-        return len(self._points)
+        return len(self._store)
+
+    @property
+    def _points(self) -> np.ndarray:
+        return self._store.view()
 
     def embed(self, qs: np.ndarray) -> np.ndarray:
         """Scaled coordinates; periodic axes mapped into [0, period)."""
@@ -36,7 +42,7 @@ class NearestNeighbors:
 
     def add(self, qs: np.ndarray) -> None:
         """Append configurations (N, dof); their indices follow the existing ones."""
-        self._points = np.vstack([self._points, self.embed(qs)])
+        self._store.extend(self.embed(qs))
         # Rebuilding costs O(n log n) but keeps brute force over the buffer cheap.
         if len(self._points) - self._tree_size >= self.buffer:
             self._tree = cKDTree(
