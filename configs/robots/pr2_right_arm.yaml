@@ -46,3 +46,12 @@ postures:
   tucked: [-0.15, 1.10728, -1.55669, -2.12441, -1.4175, -1.8417, 0.21436]
   # All joints at zero: the arm stretched straight forward at shoulder height.
   stretched: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+  # q_pre of problem 5, the paper's worst case: the arm pointing straight forward and low,
+  # upper arm lowered 1.0 rad, forearm horizontal at ~0.55 m (under a 0.7 m table top); the
+  # gripper ends 0.76 m in front of the base centre. (Lowered further, the upper arm hits
+  # the tucked left arm.)
+  low_forward: [0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0]
+  # q_pre of problem 6: the arm held out to the front right at shoulder height (panned
+  # 0.8 rad out, elbow and wrist bent a little in the horizontal plane). The robot is then
+  # at least ~0.85 m wide in every heading (tucked: ~0.68 m), too wide for a 0.78 m corridor.
+  side: [-0.8, 0.0, -1.57, -0.5, 0.0, -0.8, 0.0]
