@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -66,6 +67,60 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
     cost = f", cost {result.final_cost:.2f}" if result.final_cost is not None else ""
     ax.set_title(f"{result.scene}: {result.planner}, seed {result.seed}: {status}{cost}")
     ax.legend(loc="upper left", fontsize=8)
+    from io import BytesIO
+
+    buffer = BytesIO()
+    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return write_atomic(path, buffer.getvalue())
+
+
+def plot_regions(problem: Problem, regions: ManipulationRegions, path: str | Path) -> Path:
+    """Write a PNG like the paper's Fig. 2: obstacles, reachability cells (blue), narrow-passage
+    cells (red), GVG edges (black) and the target; cells shown where any heading is in R_m."""
+    from matplotlib.colors import ListedColormap
+
+    from hsplan.regions.regions import NARROW, REACHABLE
+
+    ws = problem.scene.workspace
+    grid = regions.grid
+    fig, ax = plt.subplots(figsize=(8, 8 * (ws.y[1] - ws.y[0]) / (ws.x[1] - ws.x[0]) + 0.6))
+    reach = ((regions.labels & REACHABLE) > 0).any(axis=2)
+    narrow = ((regions.labels & NARROW) > 0).any(axis=2)
+    image = np.zeros(reach.shape)
+    image[reach] = 1
+    image[narrow] = 2
+    image[reach & narrow] = 3
+    extent = (grid.x0, grid.x0 + grid.nx * grid.resolution, grid.y0, grid.y0 + grid.ny * grid.resolution)
+    colours = ListedColormap(["white", "tab:blue", "tab:red", "tab:purple"])
+    ax.imshow(image.T, origin="lower", extent=extent, cmap=colours, vmin=0, vmax=3, alpha=0.65, interpolation="nearest")
+    ax.add_patch(Rectangle((ws.x[0], ws.y[0]), ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], fill=False, lw=1.5))
+    for shape in problem.checker.shapes:
+        ax.add_patch(Polygon(shape.footprint, closed=True, color="0.35", alpha=0.7))
+    for edge in regions.gvg_edges:
+        points = regions.gvg_points[edge]
+        ax.plot(points[:, 0], points[:, 1], "-", color="black", lw=0.8)
+    ax.plot(*regions.target[:2, 3], "*", color="tab:orange", ms=15, label="target end effector")
+    ax.plot(*problem.start[:2], "o", color="tab:green", ms=9, label="start")
+    from matplotlib.patches import Patch
+
+    handles = [
+        Patch(color="tab:blue", alpha=0.65, label="reachability cells"),
+        Patch(color="tab:red", alpha=0.65, label="narrow-passage cells"),
+        Patch(color="tab:purple", alpha=0.65, label="both"),
+        *ax.get_legend_handles_labels()[0],
+    ]
+    ax.legend(handles=handles, loc="upper left", fontsize=8)
+    ax.set_xlim(ws.x[0] - 0.1, ws.x[1] + 0.1)
+    ax.set_ylim(ws.y[0] - 0.1, ws.y[1] + 0.1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    counts = regions.summary()
+    ax.set_title(
+        f"{regions.scene}: R_m {counts['manipulation_cells']} of {counts['cells']} cells "
+        f"({counts['reachability_cells']} reachability, {counts['narrow_passage_cells']} narrow passage)"
+    )
     from io import BytesIO
 
     buffer = BytesIO()

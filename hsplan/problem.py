@@ -6,8 +6,10 @@ it raises :class:`~hsplan.errors.HsplanError` subclasses for every kind of bad i
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 from time import perf_counter
 
 import numpy as np
@@ -21,6 +23,9 @@ from hsplan.robot.model import RobotModel
 from hsplan.world.collision import CollisionChecker
 from hsplan.world.shapes import build_shape
 
+if TYPE_CHECKING:
+    from hsplan.regions.reachability import ReachabilityMap
+
 #: IK tolerances a goal configuration must meet: 1 mm and 0.01 rad.
 GOAL_POSITION_TOLERANCE = 1e-3
 GOAL_ORIENTATION_TOLERANCE = 1e-2
@@ -30,7 +35,7 @@ GOAL_ORIENTATION_TOLERANCE = 1e-2
 class GoalResolution:
     """How the goal configuration was obtained."""
 
-    method: str  #: "explicit" or "ik"
+    method: str  #: "explicit" or "reachability"
     base_samples: int  #: base poses tried
     ik_calls: int
     time: float  #: [s]
@@ -74,20 +79,33 @@ class Problem:
 
 
 def load_problem(
-    scene_path: str | Path, *, seed: int = 0, robot: RobotModel | None = None
+    scene_path: str | Path,
+    *,
+    seed: int = 0,
+    robot: RobotModel | None = None,
+    cache_dir: Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Problem:
     """Load a scene file and resolve it into a :class:`Problem`.
 
-    ``seed`` drives goal resolution by IK (the only random step). A pre-built ``robot``
-    matching the scene's robot config may be passed to skip loading it again.
+    ``seed`` drives goal resolution (the only random step). A pre-built ``robot`` matching
+    the scene's robot config may be passed to skip loading it again. Goal resolution uses the
+    robot's reachability map from ``cache_dir`` (default: the user cache folder), building it
+    on first use; ``progress(done, total)`` reports that build.
     """
     path = Path(scene_path)
     scene = load_scene(path)
-    return build_problem(scene, path, seed=seed, robot=robot)
+    return build_problem(scene, path, seed=seed, robot=robot, cache_dir=cache_dir, progress=progress)
 
 
 def build_problem(
-    scene: Scene, path: Path | None = None, *, seed: int = 0, robot: RobotModel | None = None
+    scene: Scene,
+    path: Path | None = None,
+    *,
+    seed: int = 0,
+    robot: RobotModel | None = None,
+    cache_dir: Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Problem:
     """Resolve a validated scene (see :func:`load_problem`)."""
     scene_dir = path.parent if path is not None else None
@@ -122,7 +140,12 @@ def build_problem(
             source=path,
         )
     rng = np.random.default_rng(seed)
-    goal, resolution = resolve_goal(scene, robot, checker, goal_pose, lower, upper, rng, path)
+    reach = None
+    if scene.goal.configuration is None:
+        from hsplan.regions.reachability import load_or_build
+
+        reach, _, _ = load_or_build(robot, cache_dir=cache_dir, progress=progress)
+    goal, resolution = resolve_goal(scene, robot, checker, goal_pose, lower, upper, rng, path, reach=reach)
     return Problem(
         scene, path, robot, checker, lower, upper, start, goal_pose, goal, predefined, resolution
     )
@@ -178,13 +201,14 @@ def resolve_goal(
     rng: np.random.Generator,
     path: Path | None = None,
     *,
+    reach: ReachabilityMap | None = None,
     base_samples: int = 300,
 ) -> tuple[np.ndarray, GoalResolution]:
     """A collision-free goal configuration reaching ``goal_pose`` within 1 mm / 0.01 rad.
 
     An explicit ``goal.configuration`` is validated and used as is; otherwise base poses are
-    drawn around the target within the arm's reach, each facing the target up to +-90 deg,
-    and the arm is solved by IK from the predefined posture and random restarts.
+    drawn from the target's inverse reachability map (Sec. IV-A) and the arm is solved by IK,
+    seeded with the map's sample for that pose, then random restarts.
     """
     start = perf_counter()
     if scene.goal.configuration is not None:
@@ -212,45 +236,37 @@ def resolve_goal(
             )
         return goal, GoalResolution("explicit", 0, 0, perf_counter() - start, pos, rot)
 
-    inner, outer = _reach_annulus(robot)
-    target = goal_pose[:3, 3]
-    seed_arm = robot.posture(scene.predefined_posture)
+    from hsplan.regions.grid import BaseGrid, target_in_base
+    from hsplan.regions.inverse import inverse_reachability
+
+    if reach is None:
+        raise GoalUnreachableError("goal resolution needs the robot's reachability map", source=path)
+    grid = BaseGrid.cover(scene.workspace.x, scene.workspace.y, 0.1, np.pi / 6)
+    inverse = inverse_reachability(reach, grid, goal_pose, rng=rng)
+    if not inverse.reachable.any():
+        raise GoalUnreachableError(
+            f"field 'goal': the target pose (position {list(scene.goal.position)}) is outside the "
+            "arm's reachability map from every base pose in the workspace; move the target or "
+            "give goal.configuration explicitly",
+            source=path,
+        )
     ik_calls = 0
     for sample in range(1, base_samples + 1):
-        radius = np.sqrt(rng.uniform(inner**2, outer**2))
-        bearing = rng.uniform(-np.pi, np.pi)
-        x = target[0] - radius * np.cos(bearing)
-        y = target[1] - radius * np.sin(bearing)
-        if not (lower[0] <= x <= upper[0] and lower[1] <= y <= upper[1]):
-            continue
-        theta = wrap_angle(bearing + rng.uniform(-0.5 * np.pi, 0.5 * np.pi))
-        base = np.array([x, y, theta])
+        base = inverse.draw(rng, 1)[0]
+        _, row = reach.lookup(target_in_base(base[None], goal_pose))
+        seed_arm = reach.seeds[row[0]] if row[0] >= 0 else robot.posture(scene.predefined_posture)
         ik_calls += 1
         result = solve_ik(robot, base, goal_pose, rng, seed_arm=seed_arm, attempts=2)
         if not result.success:
             continue
         q = result.configuration
         pos, rot = pose_error(robot.ee_pose(q), goal_pose)
-        if (
-            pos <= GOAL_POSITION_TOLERANCE
-            and rot <= GOAL_ORIENTATION_TOLERANCE
-            and checker.is_free(q)
-        ):
-            return q, GoalResolution("ik", sample, ik_calls, perf_counter() - start, pos, rot)
+        if pos <= GOAL_POSITION_TOLERANCE and rot <= GOAL_ORIENTATION_TOLERANCE and checker.is_free(q):
+            return q, GoalResolution("reachability", sample, ik_calls, perf_counter() - start, pos, rot)
     raise GoalUnreachableError(
         f"field 'goal': no collision-free configuration reaches the target pose "
-        f"(position {list(scene.goal.position)}) from {base_samples} base poses within "
-        f"{inner:.2f}-{outer:.2f} m of it; move the target or the obstacles, or give "
-        "goal.configuration explicitly",
+        f"(position {list(scene.goal.position)}) from {base_samples} base poses drawn from its "
+        f"inverse reachability map ({int(inverse.reachable.sum())} reachable base cells); move "
+        "the target or the obstacles, or give goal.configuration explicitly",
         source=path,
     )
-
-
-def _reach_annulus(robot: RobotModel) -> tuple[float, float]:
-    """Horizontal distances [m] from the base centre at which the arm may reach a target."""
-    shoulder = robot.joint_placements(np.zeros((1, robot.dof)))[
-        0, robot.arm_joints[0].pin_id, :3, 3
-    ]
-    arm_length = float(robot.weights[3])  # first arm joint to end effector, stretched
-    offset = float(np.linalg.norm(shoulder[:2]))
-    return max(0.0, 0.25 * arm_length - offset), arm_length + offset

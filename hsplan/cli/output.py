@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
@@ -61,3 +61,23 @@ def user_errors() -> Iterator[None]:
     except HsplanError as error:
         report_error(error)
         raise typer.Exit(EXIT_BAD_INPUT) from None
+
+
+@contextmanager
+def build_progress(description: str) -> Iterator[Callable[[int, int], None]]:
+    """A progress callback ``(done, total)``: a rich bar on a terminal (stderr), silent otherwise."""
+    if not sys.stderr.isatty():
+        yield lambda done, total: None
+        return
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    with Progress(
+        TextColumn(description), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeRemainingColumn(), console=error_console(), transient=True,
+    ) as bar:
+        task = bar.add_task(description, total=None)
+
+        def update(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        yield update

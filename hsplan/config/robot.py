@@ -45,15 +45,17 @@ class RegionSpheres(Frozen):
     """Sphere models of Sec. IV-A used by manipulation-region analysis.
 
     S_b approximates the base (and every body rigid with it); S_m approximates the arm in the
-    predefined posture. When ``base`` is omitted, or for S_m always, spheres are derived from
-    the collision meshes' covering spheres, merged down to ``max_radius``.
+    predefined posture. When ``base`` is omitted, or for S_m always, the spheres cover the
+    collision meshes with radii of at most ``max_radius``.
     """
 
     base: list[SphereSpec] | None = Field(
         default=None, description="S_b in the base frame; derived from the meshes if omitted."
     )
     max_radius: PositiveFloat = Field(
-        default=0.12, description="Largest sphere radius used when deriving S_b and S_m [m]."
+        default=0.04,
+        description="Largest sphere radius when deriving S_b and S_m from the meshes [m]; the "
+        "models are at most this much wider than the robot.",
     )
 
 

@@ -1,0 +1,1 @@
+"""Manipulation regions (Sec. IV-A): reachability maps, inverse reachability, narrow passages."""

@@ -1,0 +1,193 @@
+"""The sphere models of Sec. IV-A: S_b (the base and all bodies rigid with it) and S_m (the
+arm in the predefined posture), both in the base frame.
+
+S_b comes from the robot config's ``region_spheres.base`` when given; otherwise, like S_m, it
+is a cover of the collision meshes by spheres of radius at most ``region_spheres.max_radius``
+(a sphere sticks out of a flat face by up to its radius, so the radius bounds how much wider
+than the robot a model is). Models are tested against the scene two levels deep: coarse
+spheres that contain groups of fine ones first, the fine ones only under a coarse hit.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from hsplan.robot.model import RobotModel
+from hsplan.world.collision import CollisionChecker
+from hsplan.world.shapes import ShapeField
+from hsplan.world.spheres import cover_geometry
+
+#: Radius [m] of the coarse spheres grouping a model's fine spheres (S_b; S_m, whose bodies
+#: are fewer and whose hits are more often real, groups finer).
+COARSE_RADIUS = 0.3
+ARM_COARSE_RADIUS = 0.3
+
+_COVERS: weakref.WeakKeyDictionary[RobotModel, dict[float, list[tuple[np.ndarray, np.ndarray]]]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+@dataclass(frozen=True)
+class SphereModel:
+    """Spheres in the base frame: centres (n, 3) [m], radii (n,) [m], grouped under coarse
+    spheres (group (n,) index into coarse_centers / coarse_radii) that contain them."""
+
+    centers: np.ndarray
+    radii: np.ndarray
+    group: np.ndarray
+    coarse_centers: np.ndarray
+    coarse_radii: np.ndarray
+
+    @classmethod
+    def of(cls, centers: np.ndarray, radii: np.ndarray, coarse_radius: float = COARSE_RADIUS) -> SphereModel:
+        group = _bisect_groups(centers, radii, coarse_radius)
+        count = int(group.max()) + 1 if len(group) else 0
+        coarse_c = np.zeros((count, 3))
+        coarse_r = np.zeros(count)
+        for k in range(count):
+            members = group == k
+            c, r = centers[members], radii[members]
+            lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
+            coarse_c[k] = 0.5 * (lo + hi)
+            coarse_r[k] = float((np.linalg.norm(c - coarse_c[k], axis=1) + r).max())
+        order = np.argsort(group, kind="stable")
+        return cls(centers[order], radii[order], group[order], coarse_c, coarse_r)
+
+    @staticmethod
+    def _place(local: np.ndarray, base: np.ndarray) -> np.ndarray:
+        """World points for base poses: ``local`` (..., 3) with ``base`` (..., 3) broadcast."""
+        c, s = np.cos(base[..., 2]), np.sin(base[..., 2])
+        x, y = local[..., 0], local[..., 1]
+        wx = base[..., 0] + c * x - s * y
+        wy = base[..., 1] + s * x + c * y
+        return np.stack([wx, wy, np.broadcast_to(local[..., 2], wx.shape)], axis=-1)
+
+    def collides(self, checker: CollisionChecker, base: np.ndarray, shrink: float = 0.0) -> np.ndarray:
+        """Whether any sphere touches an obstacle, for each base pose (N, 3): bool (N,).
+
+        ``shrink`` [m] is taken off every radius first: covers stick out of the bodies' faces
+        by up to their radius, and a shrunk cover approximates the surface instead.
+        """
+        base = np.atleast_2d(base)
+        out = np.zeros(len(base), dtype=bool)
+        field = checker.field
+        if not field.count or not len(self.radii):
+            return out
+        coarse = self._place(self.coarse_centers[None], base[:, None])  # (N, C, 3)
+        hit = field.distances(coarse) <= self.coarse_radii[None, :, None] - shrink  # (N, C, O)
+        pose, group, obstacle = np.nonzero(hit)
+        if not len(pose):
+            return out
+        # Coarse hits of one pose, ranked; rank r is examined in round r, only for the poses
+        # no earlier round found colliding (most colliding poses end in the first rounds).
+        first_of_pose = np.searchsorted(pose, pose, side="left")
+        rank = np.arange(len(pose)) - first_of_pose
+        for r in range(int(rank.max()) + 1):
+            pick = (rank == r) & ~out[pose]
+            if not pick.any():
+                continue
+            out[self._fine_hits(field, base, pose[pick], group[pick], obstacle[pick], shrink)] = True
+        return out
+
+    def _fine_hits(
+        self,
+        field: ShapeField,
+        base: np.ndarray,
+        pose: np.ndarray,
+        group: np.ndarray,
+        obstacle: np.ndarray,
+        shrink: float,
+    ) -> np.ndarray:
+        """Poses among ``pose`` where a fine sphere of ``group`` touches ``obstacle``."""
+        starts = np.searchsorted(self.group, np.arange(len(self.coarse_radii)))
+        counts = np.bincount(self.group, minlength=len(self.coarse_radii))
+        n = counts[group]
+        owner = np.repeat(np.arange(len(pose)), n)
+        sphere = starts[group][owner] + np.arange(n.sum()) - (np.cumsum(n) - n)[owner]
+        # Written out per coordinate: this stage handles the most elements.
+        where = base[pose[owner]]
+        c, s = np.cos(where[:, 2]), np.sin(where[:, 2])
+        local = self.centers[sphere]
+        o = obstacle[owner]
+        dx = where[:, 0] + c * local[:, 0] - s * local[:, 1] - field.origin[o, 0]
+        dy = where[:, 1] + s * local[:, 0] + c * local[:, 1] - field.origin[o, 1]
+        dz = local[:, 2] - field.origin[o, 2]
+        if not field.axis_aligned:
+            rt = field.rot_t[o]
+            dx, dy, dz = (
+                rt[:, 0, 0] * dx + rt[:, 0, 1] * dy + rt[:, 0, 2] * dz,
+                rt[:, 1, 0] * dx + rt[:, 1, 1] * dy + rt[:, 1, 2] * dz,
+                rt[:, 2, 0] * dx + rt[:, 2, 1] * dy + rt[:, 2, 2] * dz,
+            )
+        half = field.half[o]
+        ex = np.maximum(np.abs(dx) - half[:, 0], 0.0)
+        ey = np.maximum(np.abs(dy) - half[:, 1], 0.0)
+        ez = np.maximum(np.abs(dz) - half[:, 2], 0.0)
+        reach = np.maximum(self.radii[sphere] - shrink, 0.0) + field.rho[o]
+        touching = ex * ex + ey * ey + ez * ez <= reach * reach
+        return pose[owner[touching]]
+
+
+def _bisect_groups(centers: np.ndarray, radii: np.ndarray, max_radius: float) -> np.ndarray:
+    """Group spheres by bisection until each group's bounding sphere fits ``max_radius``."""
+    group = np.zeros(len(radii), dtype=int)
+    stack = [np.arange(len(radii))]
+    label = 0
+    while stack:
+        idx = stack.pop()
+        c, r = centers[idx], radii[idx]
+        lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
+        center = 0.5 * (lo + hi)
+        if len(idx) == 1 or (np.linalg.norm(c - center, axis=1) + r).max() <= max_radius:
+            group[idx] = label
+            label += 1
+            continue
+        axis = int(np.argmax(hi - lo))
+        order = idx[np.argsort(c[:, axis], kind="stable")]
+        stack.extend((order[: len(order) // 2], order[len(order) // 2 :]))
+    return group
+
+
+def _mesh_covers(robot: RobotModel, radius: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Covering spheres of every robot body in its parent-joint frame (cached per robot)."""
+    per_robot = _COVERS.setdefault(robot, {})
+    if radius not in per_robot:
+        per_robot[radius] = [
+            cover_geometry(g.geometry, np.asarray(g.placement.homogeneous), radius)
+            for g in robot.geom_model.geometryObjects
+        ]
+    return per_robot[radius]
+
+
+def sphere_models(
+    checker: CollisionChecker,
+    posture: np.ndarray,
+    covers: list[tuple[np.ndarray, np.ndarray]] | None = None,
+) -> tuple[SphereModel, SphereModel]:
+    """(S_b, S_m) for a robot; S_m with the arm at ``posture`` [rad].
+
+    ``covers`` are per-body covers in parent-joint frames precomputed with the reachability
+    map (:meth:`ReachabilityMap.covers`); computed (and kept per robot) when not given.
+    """
+    robot = checker.robot
+    config = robot.config.region_spheres
+    if covers is None:
+        covers = _mesh_covers(robot, config.max_radius)
+    placements = robot.joint_placements(np.concatenate([np.zeros(3), posture])[None])[0]
+    parts: dict[bool, list[tuple[np.ndarray, np.ndarray]]] = {True: [], False: []}
+    for g, (centers, radii) in zip(robot.geom_model.geometryObjects, covers, strict=True):
+        frame = placements[g.parentJoint]
+        parts[g.parentJoint <= 1].append((centers @ frame[:3, :3].T + frame[:3, 3], radii))
+    if config.base is not None:
+        base = SphereModel.of(
+            np.array([s.center for s in config.base], dtype=float), np.array([s.radius for s in config.base])
+        )
+    else:
+        base = SphereModel.of(np.concatenate([c for c, _ in parts[True]]), np.concatenate([r for _, r in parts[True]]))
+    arm = SphereModel.of(
+        np.concatenate([c for c, _ in parts[False]]), np.concatenate([r for _, r in parts[False]]), ARM_COARSE_RADIUS
+    )
+    return base, arm

@@ -1,0 +1,222 @@
+"""Manipulation regions R_m over the base grid R (Sec. IV-A), as one reusable product.
+
+R_m = the inverse-reachability cells of the target pose p_goal (the base there can reach it)
+plus the narrow-passage cells found along the floor's generalized Voronoi graph. Everything
+else is R_b. :func:`compute_regions` builds them; :func:`save_regions` / :func:`load_regions`
+store them so that planners and ``hsplan regions`` share one result.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from time import perf_counter
+
+import numpy as np
+import pinocchio as pin
+from pydantic import BaseModel, ConfigDict, Field
+
+from hsplan.errors import ConfigError
+from hsplan.io import write_atomic
+from hsplan.problem import Problem
+from hsplan.regions.gvg import generalized_voronoi, occupancy_grid
+from hsplan.regions.grid import BaseGrid
+from hsplan.regions.inverse import InverseReachability, inverse_reachability
+from hsplan.regions.models import sphere_models
+from hsplan.regions.narrow import narrow_passage_cells
+from hsplan.regions.reachability import ReachabilityMap
+
+#: Cell labels (bit flags) of the saved grid.
+REACHABLE = 1
+NARROW = 2
+REGIONS_FORMAT = 1
+
+
+class RegionParams(BaseModel):
+    """Grid and analysis settings (the paper's 0.1 m and 30 degree cells by default)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    resolution: float = Field(default=0.1, gt=0, description="Base grid cell in x and y [m].")
+    theta_resolution: float = Field(
+        default=float(np.pi / 6), gt=0, description="Base grid cell in theta [rad]."
+    )
+    floor_resolution: float = Field(default=0.05, gt=0, description="GVG floor grid cell [m].")
+    probes: int = Field(default=8, gt=0, description="Base poses looked up per grid cell.")
+    headings: int = Field(
+        default=2, gt=0, description="Random headings tried per heading cell along the GVG."
+    )
+    seed: int = Field(default=0, description="Seed of probes and GVG headings.")
+
+
+@dataclass(frozen=True)
+class ManipulationRegions:
+    """R_m on the base grid, with what it was computed from."""
+
+    scene: str
+    grid: BaseGrid
+    labels: np.ndarray  #: (nx, ny, nt) uint8: REACHABLE | NARROW bits; 0 is R_b
+    scores: np.ndarray  #: (nx, ny, nt) inverse reachability scores
+    target: np.ndarray  #: p_goal, 4x4 world
+    gvg_points: np.ndarray  #: (m, 2) [m]
+    gvg_edges: list[np.ndarray]  #: polylines of indices into gvg_points
+    gvg_clearance: np.ndarray  #: (m,) [m]
+    timings: dict[str, float] = field(default_factory=dict)  #: per step [s]
+    inverse: InverseReachability | None = None
+
+    @property
+    def manipulation(self) -> np.ndarray:
+        """Boolean (nx, ny, nt): the cells of R_m."""
+        return self.labels > 0
+
+    def summary(self) -> dict[str, object]:
+        """Cell counts and timings, JSON-ready."""
+        return {
+            "scene": self.scene,
+            "grid": {"x0": self.grid.x0, "y0": self.grid.y0, "resolution": self.grid.resolution,
+                     "theta_cells": self.grid.nt, "shape": list(self.grid.shape)},
+            "cells": int(self.grid.size),
+            "manipulation_cells": int(self.manipulation.sum()),
+            "reachability_cells": int(((self.labels & REACHABLE) > 0).sum()),
+            "narrow_passage_cells": int(((self.labels & NARROW) > 0).sum()),
+            "both": int((self.labels == REACHABLE | NARROW).sum()),
+            "base_cells": int((self.labels == 0).sum()),
+            "gvg_points": len(self.gvg_points),
+            "gvg_edges": len(self.gvg_edges),
+            "timings_s": self.timings,
+        }
+
+
+def base_free_cells(problem: Problem, grid: BaseGrid, cells: np.ndarray) -> np.ndarray:
+    """Whether the armless robot (bodies rigid with the base) is free at each cell centre.
+
+    Exact coal checks of those bodies against every obstacle; ``cells`` (N, 3) indices.
+    """
+    checker = problem.checker
+    gm, gd = checker.geom_model, checker.geom_data
+    model, data = problem.robot.pin_model, checker.data
+    parents = [g.parentJoint for g in gm.geometryObjects]
+    n_robot = checker.n_robot
+    pairs = []
+    for k in range(n_robot):
+        if parents[k] > 1:
+            continue
+        for o in range(len(checker.shapes)):
+            index = gm.findCollisionPair(pin.CollisionPair(k, n_robot + o))
+            if index < len(gm.collisionPairs):
+                pairs.append(index)
+    centers = grid.centers()[cells[:, 0], cells[:, 1], cells[:, 2]]
+    free = np.ones(len(cells), dtype=bool)
+    q = np.concatenate([np.zeros(3), np.clip(0.0, problem.robot.arm_lower, problem.robot.arm_upper)])
+    for n, base in enumerate(centers):
+        q[:3] = base
+        pin.updateGeometryPlacements(model, data, gm, gd, problem.robot.to_pin(q))
+        free[n] = not any(pin.computeCollision(gm, gd, p) for p in pairs)
+    return free
+
+
+def compute_regions(
+    problem: Problem, reach: ReachabilityMap, params: RegionParams | None = None
+) -> ManipulationRegions:
+    """R_m for a problem's target pose, predefined posture and obstacles."""
+    params = params or RegionParams()
+    rng = np.random.default_rng(params.seed)
+    timings: dict[str, float] = {}
+    ws = problem.scene.workspace
+    grid = BaseGrid.cover(ws.x, ws.y, params.resolution, params.theta_resolution)
+
+    start = perf_counter()
+    inverse = inverse_reachability(reach, grid, problem.goal_pose, probes=params.probes, rng=rng)
+    timings["inverse_reachability"] = perf_counter() - start
+
+    start = perf_counter()
+    candidates = np.argwhere(inverse.scores > 0)
+    free = base_free_cells(problem, grid, candidates)
+    blocked = candidates[~free]
+    scores = inverse.scores.copy()
+    scores[blocked[:, 0], blocked[:, 1], blocked[:, 2]] = 0.0
+    base_blocked = np.zeros(grid.shape, dtype=bool)
+    base_blocked[blocked[:, 0], blocked[:, 1], blocked[:, 2]] = True
+    inverse = InverseReachability(grid, scores, base_blocked)
+    timings["base_collision"] = perf_counter() - start
+
+    start = perf_counter()
+    covers = reach.covers() if len(reach.cover_counts) == problem.robot.geom_model.ngeoms else None
+    s_b, s_m = sphere_models(problem.checker, problem.predefined, covers)
+    timings["sphere_models"] = perf_counter() - start
+    start = perf_counter()
+    low = float(min((s_b.centers[:, 2] - s_b.radii).min(), (s_m.centers[:, 2] - s_m.radii).min()))
+    high = float(max((s_b.centers[:, 2] + s_b.radii).max(), (s_m.centers[:, 2] + s_m.radii).max()))
+    floor = occupancy_grid(problem.checker.shapes, ws.x, ws.y, params.floor_resolution, (max(low, 0.0), high))
+    timings["occupancy"] = perf_counter() - start
+
+    start = perf_counter()
+    voronoi = generalized_voronoi(floor)
+    timings["gvg"] = perf_counter() - start
+
+    start = perf_counter()
+    narrow = narrow_passage_cells(
+        problem.checker, grid, voronoi.points, s_b, s_m, rng, voronoi.clearance,
+        headings=params.headings, base_shrink=problem.robot.config.region_spheres.max_radius,
+    )
+    timings["narrow_passages"] = perf_counter() - start
+
+    labels = np.zeros(grid.shape, dtype=np.uint8)
+    labels[scores > 0] |= REACHABLE
+    labels[narrow] |= NARROW
+    timings["total"] = sum(timings.values())
+    return ManipulationRegions(
+        problem.name, grid, labels, scores, problem.goal_pose.copy(), voronoi.points,
+        [np.asarray(e) for e in voronoi.edges], voronoi.clearance, timings, inverse,
+    )
+
+
+def save_regions(regions: ManipulationRegions, path: str | Path) -> Path:
+    """Write the regions (atomically) as a compressed .npz with a JSON header."""
+    g = regions.grid
+    meta = {
+        "format": REGIONS_FORMAT,
+        "scene": regions.scene,
+        "grid": [g.x0, g.y0, g.resolution, g.nx, g.ny, g.nt],
+        "timings": regions.timings,
+        "labels": {"0": "base region R_b", str(REACHABLE): "reachability", str(NARROW): "narrow passage"},
+    }
+    lengths = np.array([len(e) for e in regions.gvg_edges], dtype=np.int64)
+    edges = np.concatenate(regions.gvg_edges) if regions.gvg_edges else np.zeros(0, np.int64)
+    buffer = io.BytesIO()
+    np.savez_compressed(
+        buffer, meta=np.array(json.dumps(meta)), labels=regions.labels,
+        scores=regions.scores.astype(np.float32), target=regions.target,
+        gvg_points=regions.gvg_points, gvg_clearance=regions.gvg_clearance,
+        gvg_edge_lengths=lengths, gvg_edges=edges,
+    )
+    return write_atomic(path, buffer.getvalue())
+
+
+def load_regions(path: str | Path) -> ManipulationRegions:
+    """Read regions written by :func:`save_regions`; a clear error if it is not such a file."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            if meta.get("format") != REGIONS_FORMAT:
+                raise ConfigError(f"regions file format {meta.get('format')} is not {REGIONS_FORMAT}", source=path)
+            x0, y0, res, nx, ny, nt = meta["grid"]
+            grid = BaseGrid(float(x0), float(y0), float(res), int(nx), int(ny), int(nt))
+            lengths = data["gvg_edge_lengths"]
+            edges = np.split(data["gvg_edges"], np.cumsum(lengths)[:-1]) if len(lengths) else []
+            labels, scores = data["labels"], data["scores"].astype(float)
+            if labels.shape != grid.shape or scores.shape != grid.shape:
+                raise ConfigError("regions file: grid and arrays disagree", source=path)
+            return ManipulationRegions(
+                meta["scene"], grid, labels, scores, data["target"], data["gvg_points"],
+                list(edges), data["gvg_clearance"], dict(meta.get("timings", {})),
+            )
+    except FileNotFoundError:
+        raise ConfigError("regions file not found", source=path) from None
+    except ConfigError:
+        raise
+    except Exception as exc:
+        raise ConfigError(f"not a readable hsplan regions file ({type(exc).__name__})", source=path) from None
