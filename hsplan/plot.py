@@ -16,6 +16,9 @@ from hsplan.io import write_atomic
 from hsplan.planning.result import PlanResult
 from hsplan.problem import Problem
 
+if TYPE_CHECKING:
+    from hsplan.regions.regions import ManipulationRegions
+
 
 def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: float = 0.1) -> Path:
     """Write a PNG: room, obstacle footprints, sample density, base trajectory, start, goal.
@@ -91,10 +94,26 @@ def plot_regions(problem: Problem, regions: ManipulationRegions, path: str | Pat
     image[reach] = 1
     image[narrow] = 2
     image[reach & narrow] = 3
-    extent = (grid.x0, grid.x0 + grid.nx * grid.resolution, grid.y0, grid.y0 + grid.ny * grid.resolution)
+    extent = (
+        grid.x0,
+        grid.x0 + grid.nx * grid.resolution,
+        grid.y0,
+        grid.y0 + grid.ny * grid.resolution,
+    )
     colours = ListedColormap(["white", "tab:blue", "tab:red", "tab:purple"])
-    ax.imshow(image.T, origin="lower", extent=extent, cmap=colours, vmin=0, vmax=3, alpha=0.65, interpolation="nearest")
-    ax.add_patch(Rectangle((ws.x[0], ws.y[0]), ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], fill=False, lw=1.5))
+    ax.imshow(
+        image.T,
+        origin="lower",
+        extent=extent,
+        cmap=colours,
+        vmin=0,
+        vmax=3,
+        alpha=0.65,
+        interpolation="nearest",
+    )
+    ax.add_patch(
+        Rectangle((ws.x[0], ws.y[0]), ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], fill=False, lw=1.5)
+    )
     for shape in problem.checker.shapes:
         ax.add_patch(Polygon(shape.footprint, closed=True, color="0.35", alpha=0.7))
     for edge in regions.gvg_edges:

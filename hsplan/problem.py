@@ -9,8 +9,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 from time import perf_counter
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -95,7 +95,9 @@ def load_problem(
     """
     path = Path(scene_path)
     scene = load_scene(path)
-    return build_problem(scene, path, seed=seed, robot=robot, cache_dir=cache_dir, progress=progress)
+    return build_problem(
+        scene, path, seed=seed, robot=robot, cache_dir=cache_dir, progress=progress
+    )
 
 
 def build_problem(
@@ -140,12 +142,14 @@ def build_problem(
             source=path,
         )
     rng = np.random.default_rng(seed)
-    reach = None
+    reach_map = None
     if scene.goal.configuration is None:
         from hsplan.regions.reachability import load_or_build
 
-        reach, _, _ = load_or_build(robot, cache_dir=cache_dir, progress=progress)
-    goal, resolution = resolve_goal(scene, robot, checker, goal_pose, lower, upper, rng, path, reach=reach)
+        reach_map, _, _ = load_or_build(robot, cache_dir=cache_dir, progress=progress)
+    goal, resolution = resolve_goal(
+        scene, robot, checker, goal_pose, lower, upper, rng, path, reach=reach_map
+    )
     return Problem(
         scene, path, robot, checker, lower, upper, start, goal_pose, goal, predefined, resolution
     )
@@ -240,7 +244,9 @@ def resolve_goal(
     from hsplan.regions.inverse import inverse_reachability
 
     if reach is None:
-        raise GoalUnreachableError("goal resolution needs the robot's reachability map", source=path)
+        raise GoalUnreachableError(
+            "goal resolution needs the robot's reachability map", source=path
+        )
     grid = BaseGrid.cover(scene.workspace.x, scene.workspace.y, 0.1, np.pi / 6)
     inverse = inverse_reachability(reach, grid, goal_pose, rng=rng)
     if not inverse.reachable.any():
@@ -261,8 +267,14 @@ def resolve_goal(
             continue
         q = result.configuration
         pos, rot = pose_error(robot.ee_pose(q), goal_pose)
-        if pos <= GOAL_POSITION_TOLERANCE and rot <= GOAL_ORIENTATION_TOLERANCE and checker.is_free(q):
-            return q, GoalResolution("reachability", sample, ik_calls, perf_counter() - start, pos, rot)
+        if (
+            pos <= GOAL_POSITION_TOLERANCE
+            and rot <= GOAL_ORIENTATION_TOLERANCE
+            and checker.is_free(q)
+        ):
+            return q, GoalResolution(
+                "reachability", sample, ik_calls, perf_counter() - start, pos, rot
+            )
     raise GoalUnreachableError(
         f"field 'goal': no collision-free configuration reaches the target pose "
         f"(position {list(scene.goal.position)}) from {base_samples} base poses drawn from its "

@@ -73,7 +73,7 @@ def test_cache_invalidated_by_robot_or_parameter_change(pr2: RobotModel, tmp_pat
     assert cache_path(taller, SMALL, tmp_path) != cache_path(pr2, SMALL, tmp_path)
     other = ReachabilityParams(samples=4000, position_resolution=0.1)
     assert robot_fingerprint(pr2, other) != robot_fingerprint(pr2, SMALL)
-    built, path, _ = load_or_build(pr2, SMALL, tmp_path)
+    _built, path, _ = load_or_build(pr2, SMALL, tmp_path)
     # A file whose header does not match what is asked for is stale, never used.
     stale = cache_path(taller, SMALL, tmp_path)
     stale.write_bytes(path.read_bytes())
@@ -163,7 +163,7 @@ def test_no_narrow_passage_on_open_floor(problems: dict[str, Problem], reach, na
     nearest = (
         problem.checker.field.distances(points).min(axis=1).reshape(len(heights), -1).min(axis=0)
     )
-    s_b, s_m = sphere_models(problem.checker, problem.predefined)
+    _s_b, s_m = sphere_models(problem.checker, problem.predefined)
     arm_reach = float((np.hypot(s_m.centers[:, 0], s_m.centers[:, 1]) + s_m.radii).max())
     assert nearest.max() <= arm_reach + grid.resolution, (
         f"{name}: a narrow-passage cell on open floor"

@@ -122,7 +122,9 @@ def validate(
             if key not in robots:
                 robots[key] = RobotModel(config, config_path)
             with build_progress("reachability map (first use)") as progress:
-                problem = build_problem(scene, path, seed=seed, robot=robots[key], progress=progress)
+                problem = build_problem(
+                    scene, path, seed=seed, robot=robots[key], progress=progress
+                )
         except HsplanError as error:
             failures += 1
             records.append(
@@ -462,20 +464,32 @@ def planners(
 @app.command()
 def regions(
     target: Annotated[
-        str, typer.Argument(help="A scene YAML file, or 'precompute' (with --robot).", show_default=False)
+        str,
+        typer.Argument(
+            help="A scene YAML file, or 'precompute' (with --robot).", show_default=False
+        ),
     ],
     robot: Annotated[str | None, typer.Option(help="Robot config for 'precompute'.")] = None,
     cache: Annotated[
-        Path | None, typer.Option(help="Cache folder of reachability maps (default: user cache, $HSPLAN_CACHE_DIR).")
+        Path | None,
+        typer.Option(
+            help="Cache folder of reachability maps (default: user cache, $HSPLAN_CACHE_DIR)."
+        ),
     ] = None,
-    samples: Annotated[int | None, typer.Option(help="'precompute': arm samples (default 400000).")] = None,
+    samples: Annotated[
+        int | None, typer.Option(help="'precompute': arm samples (default 400000).")
+    ] = None,
     rebuild: Annotated[bool, typer.Option(help="'precompute': rebuild even if cached.")] = False,
     out: Annotated[
         Path | None, typer.Option(help="Regions grid file (default results/<scene>-regions.npz).")
     ] = None,
-    plot: Annotated[Path | None, typer.Option(help="Also write a top-down PNG (the paper's Fig. 2).")] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Also write a top-down PNG (the paper's Fig. 2).")
+    ] = None,
     seed: Annotated[int, typer.Option(help="Seed of goal resolution and region probes.")] = 0,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the JSON summary instead of a table.")] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the JSON summary instead of a table.")
+    ] = False,
 ) -> None:
     """Manipulation regions R_m: `hsplan regions precompute --robot NAME` builds and caches the
     arm's reachability map; `hsplan regions SCENE` computes R_m for a scene and writes the grid
@@ -485,17 +499,29 @@ def regions(
     with user_errors():
         if target == "precompute":
             if robot is None:
-                raise ConfigError("'hsplan regions precompute' needs --robot NAME; valid choices: " + ", ".join(robot_names()))
+                raise ConfigError(
+                    "'hsplan regions precompute' needs --robot NAME; valid choices: "
+                    + ", ".join(robot_names())
+                )
             config, path = load_robot_config(robot)
             model = RobotModel(config, path)
-            params = ReachabilityParams(samples=samples) if samples is not None else ReachabilityParams()
+            params = (
+                ReachabilityParams(samples=samples) if samples is not None else ReachabilityParams()
+            )
             start = perf_counter()
             with build_progress("reachability map") as progress:
-                reach, file, built = load_or_build(model, params, cache, progress=progress, rebuild=rebuild)
+                reach, file, built = load_or_build(
+                    model, params, cache, progress=progress, rebuild=rebuild
+                )
             record = {
-                "robot": model.name, "file": str(file), "built": built, "seconds": perf_counter() - start,
-                "voxels": int(len(reach.keys)), "valid_samples": reach.valid_samples,
-                "samples": reach.params.samples, "build_seconds": reach.build_seconds,
+                "robot": model.name,
+                "file": str(file),
+                "built": built,
+                "seconds": perf_counter() - start,
+                "voxels": len(reach.keys),
+                "valid_samples": reach.valid_samples,
+                "samples": reach.params.samples,
+                "build_seconds": reach.build_seconds,
             }
             if as_json:
                 print_json(record)
@@ -531,12 +557,23 @@ def regions(
     table = Table(title=f"manipulation regions of {problem.name}")
     table.add_column("cells")
     table.add_column("count")
-    for key in ("cells", "manipulation_cells", "reachability_cells", "narrow_passage_cells", "both", "base_cells", "gvg_points"):
+    for key in (
+        "cells",
+        "manipulation_cells",
+        "reachability_cells",
+        "narrow_passage_cells",
+        "both",
+        "base_cells",
+        "gvg_points",
+    ):
         table.add_row(key.replace("_", " "), str(summary[key]))
     console().print(table)
     timings = ", ".join(f"{k} {v * 1000:.0f} ms" for k, v in result.timings.items())
     console().print(f"time: {timings}", markup=False)
-    console().print(f"grid: {grid_file}, summary: {summary_file}" + (f", plot: {plot}" if plot else ""), markup=False)
+    console().print(
+        f"grid: {grid_file}, summary: {summary_file}" + (f", plot: {plot}" if plot else ""),
+        markup=False,
+    )
 
 
 # --- schema -------------------------------------------------------------------------------

@@ -19,11 +19,17 @@ class BaseGrid:
     nt: int  #: heading cells over [-pi, pi)
 
     @classmethod
-    def cover(cls, x: tuple[float, float], y: tuple[float, float], resolution: float, theta_resolution: float) -> BaseGrid:
+    def cover(
+        cls,
+        x: tuple[float, float],
+        y: tuple[float, float],
+        resolution: float,
+        theta_resolution: float,
+    ) -> BaseGrid:
         """The grid covering the workspace x, y [m] with cells of the given sizes."""
         nx = max(1, int(np.ceil((x[1] - x[0]) / resolution - 1e-9)))
         ny = max(1, int(np.ceil((y[1] - y[0]) / resolution - 1e-9)))
-        nt = max(1, int(round(2 * np.pi / theta_resolution)))
+        nt = max(1, round(2 * np.pi / theta_resolution))
         return cls(float(x[0]), float(y[0]), float(resolution), nx, ny, nt)
 
     @property

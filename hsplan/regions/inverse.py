@@ -60,8 +60,13 @@ def inverse_reachability(
     cells = np.column_stack(np.unravel_index(np.arange(grid.size), grid.shape))
     total = np.zeros(grid.size)
     # Only cells within the map's reach of the target can score: skip the rest.
-    reach_xy = float(np.linalg.norm(reach.origin[:2])) + 0.5 * reach.shape[0] * reach.params.position_resolution * np.sqrt(2)
-    near = np.hypot(centers[:, 0] - target[0, 3], centers[:, 1] - target[1, 3]) <= reach_xy + grid.resolution
+    reach_xy = float(np.linalg.norm(reach.origin[:2])) + 0.5 * reach.shape[
+        0
+    ] * reach.params.position_resolution * np.sqrt(2)
+    near = (
+        np.hypot(centers[:, 0] - target[0, 3], centers[:, 1] - target[1, 3])
+        <= reach_xy + grid.resolution
+    )
     idx = np.flatnonzero(near)
     for probe in range(probes):
         poses = centers[idx] if probe == 0 else grid.sample_in(cells[idx], rng)

@@ -42,7 +42,9 @@ class SphereModel:
     coarse_radii: np.ndarray
 
     @classmethod
-    def of(cls, centers: np.ndarray, radii: np.ndarray, coarse_radius: float = COARSE_RADIUS) -> SphereModel:
+    def of(
+        cls, centers: np.ndarray, radii: np.ndarray, coarse_radius: float = COARSE_RADIUS
+    ) -> SphereModel:
         group = _bisect_groups(centers, radii, coarse_radius)
         count = int(group.max()) + 1 if len(group) else 0
         coarse_c = np.zeros((count, 3))
@@ -65,7 +67,9 @@ class SphereModel:
         wy = base[..., 1] + s * x + c * y
         return np.stack([wx, wy, np.broadcast_to(local[..., 2], wx.shape)], axis=-1)
 
-    def collides(self, checker: CollisionChecker, base: np.ndarray, shrink: float = 0.0) -> np.ndarray:
+    def collides(
+        self, checker: CollisionChecker, base: np.ndarray, shrink: float = 0.0
+    ) -> np.ndarray:
         """Whether any sphere touches an obstacle, for each base pose (N, 3): bool (N,).
 
         ``shrink`` [m] is taken off every radius first: covers stick out of the bodies' faces
@@ -89,7 +93,9 @@ class SphereModel:
             pick = (rank == r) & ~out[pose]
             if not pick.any():
                 continue
-            out[self._fine_hits(field, base, pose[pick], group[pick], obstacle[pick], shrink)] = True
+            out[self._fine_hits(field, base, pose[pick], group[pick], obstacle[pick], shrink)] = (
+                True
+            )
         return out
 
     def _fine_hits(
@@ -183,11 +189,16 @@ def sphere_models(
         parts[g.parentJoint <= 1].append((centers @ frame[:3, :3].T + frame[:3, 3], radii))
     if config.base is not None:
         base = SphereModel.of(
-            np.array([s.center for s in config.base], dtype=float), np.array([s.radius for s in config.base])
+            np.array([s.center for s in config.base], dtype=float),
+            np.array([s.radius for s in config.base]),
         )
     else:
-        base = SphereModel.of(np.concatenate([c for c, _ in parts[True]]), np.concatenate([r for _, r in parts[True]]))
+        base = SphereModel.of(
+            np.concatenate([c for c, _ in parts[True]]), np.concatenate([r for _, r in parts[True]])
+        )
     arm = SphereModel.of(
-        np.concatenate([c for c, _ in parts[False]]), np.concatenate([r for _, r in parts[False]]), ARM_COARSE_RADIUS
+        np.concatenate([c for c, _ in parts[False]]),
+        np.concatenate([r for _, r in parts[False]]),
+        ARM_COARSE_RADIUS,
     )
     return base, arm

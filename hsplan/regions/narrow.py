@@ -42,7 +42,9 @@ def narrow_passage_cells(
         return marked
     keep = np.ones(len(points), dtype=bool)
     if clearance is not None:
-        reach = float((np.hypot(arm_model.centers[:, 0], arm_model.centers[:, 1]) + arm_model.radii).max())
+        reach = float(
+            (np.hypot(arm_model.centers[:, 0], arm_model.centers[:, 1]) + arm_model.radii).max()
+        )
         keep &= clearance <= reach
     xy_cells = grid.cell_of(np.column_stack([points, np.zeros(len(points))]))[:, :2]
     _, first = np.unique(xy_cells[keep], axis=0, return_index=True)

@@ -92,7 +92,13 @@ class ReachabilityMap:
     def covers(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The stored region-model covers, one (centres, radii) per body."""
         bounds = np.cumsum(self.cover_counts)[:-1]
-        return list(zip(np.split(self.cover_centers, bounds), np.split(self.cover_radii, bounds), strict=True))
+        return list(
+            zip(
+                np.split(self.cover_centers, bounds),
+                np.split(self.cover_radii, bounds),
+                strict=True,
+            )
+        )
 
     def voxel_keys(self, poses: np.ndarray) -> np.ndarray:
         """Flat voxel index of base-frame poses (N, 4, 4); -1 outside the map's bounds."""
@@ -147,7 +153,17 @@ def build_map(
     n_rp = int(np.ceil(2 * np.pi / params.angle_resolution))
     n_pitch = int(np.ceil(np.pi / params.angle_resolution))
     shape = (n_pos, n_pos, n_pos, n_rp, n_pitch, n_rp)
-    empty = ReachabilityMap(params, "", origin, shape, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, len(robot.arm_joints))), 0, 0.0)
+    empty = ReachabilityMap(
+        params,
+        "",
+        origin,
+        shape,
+        np.zeros(0, np.int64),
+        np.zeros(0, np.int64),
+        np.zeros((0, len(robot.arm_joints))),
+        0,
+        0.0,
+    )
     keys_parts, arm_parts = [], []
     valid = 0
     for done in range(0, params.samples, chunk):
@@ -162,7 +178,9 @@ def build_map(
         if progress is not None:
             progress(done + n, params.samples)
     covers = [
-        cover_geometry(g.geometry, np.asarray(g.placement.homogeneous), robot.config.region_spheres.max_radius)
+        cover_geometry(
+            g.geometry, np.asarray(g.placement.homogeneous), robot.config.region_spheres.max_radius
+        )
         for g in robot.geom_model.geometryObjects
     ]
     all_keys = np.concatenate(keys_parts)
@@ -204,9 +222,15 @@ def save_map(reach: ReachabilityMap, path: Path) -> Path:
     }
     buffer = io.BytesIO()
     np.savez_compressed(
-        buffer, meta=np.array(json.dumps(meta)), origin=reach.origin, keys=reach.keys,
-        counts=reach.counts, seeds=reach.seeds, cover_centers=reach.cover_centers,
-        cover_radii=reach.cover_radii, cover_counts=reach.cover_counts,
+        buffer,
+        meta=np.array(json.dumps(meta)),
+        origin=reach.origin,
+        keys=reach.keys,
+        counts=reach.counts,
+        seeds=reach.seeds,
+        cover_centers=reach.cover_centers,
+        cover_radii=reach.cover_radii,
+        cover_counts=reach.cover_counts,
     )
     return write_atomic(path, buffer.getvalue())
 
@@ -218,7 +242,10 @@ def read_map(path: Path, expected_fingerprint: str) -> ReachabilityMap | None:
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
-            if meta.get("format_version") != FORMAT_VERSION or meta.get("fingerprint") != expected_fingerprint:
+            if (
+                meta.get("format_version") != FORMAT_VERSION
+                or meta.get("fingerprint") != expected_fingerprint
+            ):
                 return None
             keys, counts, seeds = data["keys"], data["counts"], data["seeds"]
             origin = data["origin"]
@@ -226,9 +253,16 @@ def read_map(path: Path, expected_fingerprint: str) -> ReachabilityMap | None:
         if not (len(keys) == len(counts) == len(seeds)) or np.any(np.diff(keys) <= 0):
             return None
         return ReachabilityMap(
-            ReachabilityParams.model_validate(meta["params"]), meta["fingerprint"], origin,
-            tuple(meta["shape"]), keys, counts, seeds, int(meta["valid_samples"]),
-            float(meta["build_seconds"]), *covers,
+            ReachabilityParams.model_validate(meta["params"]),
+            meta["fingerprint"],
+            origin,
+            tuple(meta["shape"]),
+            keys,
+            counts,
+            seeds,
+            int(meta["valid_samples"]),
+            float(meta["build_seconds"]),
+            *covers,
         )
     except Exception:  # any damage to the file means: rebuild
         return None

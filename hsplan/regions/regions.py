@@ -21,8 +21,8 @@ from pydantic import BaseModel, ConfigDict, Field
 from hsplan.errors import ConfigError
 from hsplan.io import write_atomic
 from hsplan.problem import Problem
-from hsplan.regions.gvg import generalized_voronoi, occupancy_grid
 from hsplan.regions.grid import BaseGrid
+from hsplan.regions.gvg import generalized_voronoi, occupancy_grid
 from hsplan.regions.inverse import InverseReachability, inverse_reachability
 from hsplan.regions.models import sphere_models
 from hsplan.regions.narrow import narrow_passage_cells
@@ -75,8 +75,13 @@ class ManipulationRegions:
         """Cell counts and timings, JSON-ready."""
         return {
             "scene": self.scene,
-            "grid": {"x0": self.grid.x0, "y0": self.grid.y0, "resolution": self.grid.resolution,
-                     "theta_cells": self.grid.nt, "shape": list(self.grid.shape)},
+            "grid": {
+                "x0": self.grid.x0,
+                "y0": self.grid.y0,
+                "resolution": self.grid.resolution,
+                "theta_cells": self.grid.nt,
+                "shape": list(self.grid.shape),
+            },
             "cells": int(self.grid.size),
             "manipulation_cells": int(self.manipulation.sum()),
             "reachability_cells": int(((self.labels & REACHABLE) > 0).sum()),
@@ -109,7 +114,9 @@ def base_free_cells(problem: Problem, grid: BaseGrid, cells: np.ndarray) -> np.n
                 pairs.append(index)
     centers = grid.centers()[cells[:, 0], cells[:, 1], cells[:, 2]]
     free = np.ones(len(cells), dtype=bool)
-    q = np.concatenate([np.zeros(3), np.clip(0.0, problem.robot.arm_lower, problem.robot.arm_upper)])
+    q = np.concatenate(
+        [np.zeros(3), np.clip(0.0, problem.robot.arm_lower, problem.robot.arm_upper)]
+    )
     for n, base in enumerate(centers):
         q[:3] = base
         pin.updateGeometryPlacements(model, data, gm, gd, problem.robot.to_pin(q))
@@ -149,7 +156,9 @@ def compute_regions(
     start = perf_counter()
     low = float(min((s_b.centers[:, 2] - s_b.radii).min(), (s_m.centers[:, 2] - s_m.radii).min()))
     high = float(max((s_b.centers[:, 2] + s_b.radii).max(), (s_m.centers[:, 2] + s_m.radii).max()))
-    floor = occupancy_grid(problem.checker.shapes, ws.x, ws.y, params.floor_resolution, (max(low, 0.0), high))
+    floor = occupancy_grid(
+        problem.checker.shapes, ws.x, ws.y, params.floor_resolution, (max(low, 0.0), high)
+    )
     timings["occupancy"] = perf_counter() - start
 
     start = perf_counter()
@@ -158,8 +167,15 @@ def compute_regions(
 
     start = perf_counter()
     narrow = narrow_passage_cells(
-        problem.checker, grid, voronoi.points, s_b, s_m, rng, voronoi.clearance,
-        headings=params.headings, base_shrink=problem.robot.config.region_spheres.max_radius,
+        problem.checker,
+        grid,
+        voronoi.points,
+        s_b,
+        s_m,
+        rng,
+        voronoi.clearance,
+        headings=params.headings,
+        base_shrink=problem.robot.config.region_spheres.max_radius,
     )
     timings["narrow_passages"] = perf_counter() - start
 
@@ -168,8 +184,16 @@ def compute_regions(
     labels[narrow] |= NARROW
     timings["total"] = sum(timings.values())
     return ManipulationRegions(
-        problem.name, grid, labels, scores, problem.goal_pose.copy(), voronoi.points,
-        [np.asarray(e) for e in voronoi.edges], voronoi.clearance, timings, inverse,
+        problem.name,
+        grid,
+        labels,
+        scores,
+        problem.goal_pose.copy(),
+        voronoi.points,
+        [np.asarray(e) for e in voronoi.edges],
+        voronoi.clearance,
+        timings,
+        inverse,
     )
 
 
@@ -181,16 +205,25 @@ def save_regions(regions: ManipulationRegions, path: str | Path) -> Path:
         "scene": regions.scene,
         "grid": [g.x0, g.y0, g.resolution, g.nx, g.ny, g.nt],
         "timings": regions.timings,
-        "labels": {"0": "base region R_b", str(REACHABLE): "reachability", str(NARROW): "narrow passage"},
+        "labels": {
+            "0": "base region R_b",
+            str(REACHABLE): "reachability",
+            str(NARROW): "narrow passage",
+        },
     }
     lengths = np.array([len(e) for e in regions.gvg_edges], dtype=np.int64)
     edges = np.concatenate(regions.gvg_edges) if regions.gvg_edges else np.zeros(0, np.int64)
     buffer = io.BytesIO()
     np.savez_compressed(
-        buffer, meta=np.array(json.dumps(meta)), labels=regions.labels,
-        scores=regions.scores.astype(np.float32), target=regions.target,
-        gvg_points=regions.gvg_points, gvg_clearance=regions.gvg_clearance,
-        gvg_edge_lengths=lengths, gvg_edges=edges,
+        buffer,
+        meta=np.array(json.dumps(meta)),
+        labels=regions.labels,
+        scores=regions.scores.astype(np.float32),
+        target=regions.target,
+        gvg_points=regions.gvg_points,
+        gvg_clearance=regions.gvg_clearance,
+        gvg_edge_lengths=lengths,
+        gvg_edges=edges,
     )
     return write_atomic(path, buffer.getvalue())
 
@@ -202,7 +235,9 @@ def load_regions(path: str | Path) -> ManipulationRegions:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             if meta.get("format") != REGIONS_FORMAT:
-                raise ConfigError(f"regions file format {meta.get('format')} is not {REGIONS_FORMAT}", source=path)
+                raise ConfigError(
+                    f"regions file format {meta.get('format')} is not {REGIONS_FORMAT}", source=path
+                )
             x0, y0, res, nx, ny, nt = meta["grid"]
             grid = BaseGrid(float(x0), float(y0), float(res), int(nx), int(ny), int(nt))
             lengths = data["gvg_edge_lengths"]
@@ -211,12 +246,21 @@ def load_regions(path: str | Path) -> ManipulationRegions:
             if labels.shape != grid.shape or scores.shape != grid.shape:
                 raise ConfigError("regions file: grid and arrays disagree", source=path)
             return ManipulationRegions(
-                meta["scene"], grid, labels, scores, data["target"], data["gvg_points"],
-                list(edges), data["gvg_clearance"], dict(meta.get("timings", {})),
+                meta["scene"],
+                grid,
+                labels,
+                scores,
+                data["target"],
+                data["gvg_points"],
+                list(edges),
+                data["gvg_clearance"],
+                dict(meta.get("timings", {})),
             )
     except FileNotFoundError:
         raise ConfigError("regions file not found", source=path) from None
     except ConfigError:
         raise
     except Exception as exc:
-        raise ConfigError(f"not a readable hsplan regions file ({type(exc).__name__})", source=path) from None
+        raise ConfigError(
+            f"not a readable hsplan regions file ({type(exc).__name__})", source=path
+        ) from None
