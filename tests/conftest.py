@@ -24,6 +24,7 @@ def pr2() -> RobotModel:
 def p1_path() -> Path:
     return SCENES / "p1_table.yaml"
 
+
 # Reachability maps are cached across test sessions in the repo's pytest cache folder (a
 # fresh clone, like CI's, builds them once).
 os.environ.setdefault("HSPLAN_CACHE_DIR", str(ROOT / ".pytest_cache" / "hsplan"))
