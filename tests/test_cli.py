@@ -112,8 +112,15 @@ def test_bad_input_exit_2_with_message(tmp_path: Path, case: str) -> None:
     assert "Traceback" not in result.stderr + result.stdout, case
 
 
-def test_unreachable_target(tmp_path: Path) -> None:
+def test_target_beyond_the_arm(tmp_path: Path) -> None:
     path = _scene(tmp_path, _set("goal.position", [1.67, 0.0, 3.0]))
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2
+    assert "is outside the arm's reachability map from every base pose" in result.stderr
+
+
+def test_target_inside_an_obstacle(tmp_path: Path) -> None:
+    path = _scene(tmp_path, _set("goal.position", [1.9, 0.0, 0.7]))
     result = runner.invoke(app, ["validate", str(path)])
     assert result.exit_code == 2
     assert "no collision-free configuration reaches the target pose" in result.stderr

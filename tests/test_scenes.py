@@ -114,7 +114,7 @@ def test_scene_loads_with_valid_start_and_goal(name: str, seed: int) -> None:
     assert problem.checker.report(problem.start).free, f"{name}: start collides (exact)"
 
     goal = problem.goal
-    assert problem.goal_resolution.method == "ik", f"{name}: goal not resolved by IK"
+    assert problem.goal_resolution.method == "reachability", f"{name}: goal not resolved by IK"
     assert problem.in_bounds(goal), f"{name} seed {seed}: goal {goal} out of bounds"
     position, rotation = pose_error(problem.robot.ee_pose(goal), problem.goal_pose)
     assert position <= 1e-3, f"{name} seed {seed}: goal misses the target by {position} m"

@@ -25,6 +25,7 @@ class BodySpheres:
         self.starts = np.zeros(len(covers), dtype=int)  #: per body id
         self.counts[self.order] = counts
         self.starts[self.order] = self.segment_starts
+        # Per joint: its block of spheres and their homogeneous local coordinates (x, y, z, 1).
         joints, first = np.unique(self.joint, return_index=True)
         bounds = [*first.tolist(), len(self.radius)]
         self._blocks = [
@@ -32,7 +33,9 @@ class BodySpheres:
                 int(j),
                 bounds[i],
                 bounds[i + 1],
-                np.ascontiguousarray(self.local[bounds[i] : bounds[i + 1]].T),
+                np.hstack(
+                    [self.local[bounds[i] : bounds[i + 1]], np.ones((bounds[i + 1] - bounds[i], 1))]
+                ),
             )
             for i, j in enumerate(joints)
         ]
@@ -45,20 +48,20 @@ class BodySpheres:
         return np.arange(self.starts[body], self.starts[body] + self.counts[body])
 
     def world(self, placements: np.ndarray) -> np.ndarray:
-        """World centres in (3, S, N) layout for joint placements (N, J, 4, 4).
+        """World centres in (S, 3, N) layout for joint placements (N, J, 4, 4) [m].
 
         Configurations on the last axis make gathers of spheres contiguous copies, which
-        numpy does far faster than gathers on an inner axis.
+        numpy does far faster than gathers on an inner axis. Each joint's block is one small
+        matrix product (spheres, 4) @ (4, 3 N): far faster than elementwise numpy, and small
+        enough that OpenBLAS never spreads it over threads (which, on a busy machine, costs
+        more than it saves).
         """
-        out = np.empty((3, len(self.radius), len(placements)))
-        for joint, start, stop, local_t in self._blocks:
-            frame = placements[:, joint, :3, :].transpose(1, 2, 0)  # (3, 4, N)
-            block = out[:, start:stop]
-            np.multiply(frame[:, None, 0], local_t[0, None, :, None], out=block)
-            block += frame[:, None, 1] * local_t[1, None, :, None]
-            block += frame[:, None, 2] * local_t[2, None, :, None]
-            block += frame[:, None, 3]
-        return out
+        n = len(placements)
+        out = np.empty((len(self.radius), 3 * n))
+        for joint, start, stop, local_h in self._blocks:
+            frame = placements[:, joint, :3, :].transpose(2, 1, 0).reshape(4, 3 * n)
+            np.matmul(local_h, frame, out=out[start:stop])
+        return out.reshape(len(self.radius), 3, n)
 
     def reduce(self, hits: np.ndarray) -> np.ndarray:
         """Any-hit per stored body: (S, ...) -> (bodies, ...), rows in ``order``."""

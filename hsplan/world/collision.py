@@ -4,15 +4,32 @@ Two answers to the same question, which must always agree:
 
 * the exact check: pinocchio + coal over every collision pair (the URDF's collision meshes,
   self pairs filtered by the SRDF, every robot body against every obstacle);
-* the fast check used by planners: a numpy pre-filter with conservative sphere covers of
-  every robot body, which finds the few pairs that *might* touch, followed by the exact
-  coal check of those pairs only. A pair the filter clears cannot collide, so the fast check
-  is exactly the exact check, only cheaper. Self pairs between bodies that never move
-  relative to each other are checked once, when the checker is built.
+* the fast check used by planners: a conservative pre-filter finds the few pairs that
+  *might* touch, then the exact coal check runs on those pairs only. A pair the filter
+  clears cannot collide, so the fast check is exactly the exact check, only cheaper.
+
+The filter, in the order it runs:
+
+1. self pairs whose relative pose one or two arm joints set: certified-free tables over
+   those joints (:mod:`hsplan.world.certify`), one lookup per state;
+2. the other self pairs: coarse sphere covers of both bodies (:mod:`hsplan.world.spheres`),
+   sphere against sphere;
+3. robot-obstacle pairs: a floor grid lists the obstacles within the robot's reach of where
+   the base stands (:class:`~hsplan.world.shapes.ReachGrid`), then every coarse sphere is
+   tested against a distance lower bound of each of them.
+
+Self pairs between bodies that never move relative to each other (torso, head and left arm
+locked onto the base) are checked once, when the checker is built, and stay in the exact
+check. :meth:`CollisionChecker.are_free` runs the filter in numpy over chunks of states;
+:meth:`CollisionChecker.is_free` has its own one-state path, since numpy's cost per call
+(about a microsecond, whatever the size) would dominate there.
 """
 
 from __future__ import annotations
 
+import itertools
+import math
+import weakref
 from dataclasses import dataclass, field
 from time import perf_counter
 
@@ -23,7 +40,7 @@ from hsplan.errors import RobotModelError
 from hsplan.robot.model import RobotModel
 from hsplan.world.bodies import BodySpheres, transform_points
 from hsplan.world.certify import certify_box
-from hsplan.world.shapes import Shape, ShapeField
+from hsplan.world.shapes import ReachGrid, Shape, ShapeField
 from hsplan.world.spheres import cover_geometry, merge_spheres
 
 
@@ -80,7 +97,7 @@ class CollisionChecker:
         parents = np.array([g.parentJoint for g in gm.geometryObjects])
         self_pairs = [(p.first, p.second) for p in gm.collisionPairs]
         varying = [(a, b) for a, b in self_pairs if parents[a] != parents[b]]
-        constant = [(a, b) for a, b in self_pairs if parents[a] == parents[b]]
+        constant = _constant_pairs(robot)
         for shape in shapes:
             gm.addGeometryObject(
                 pin.GeometryObject(shape.name, 0, pin.SE3(shape.pose), shape.geometry)
@@ -103,26 +120,44 @@ class CollisionChecker:
         self.names = [g.name for g in gm.geometryObjects]
         self._check_constant_pairs()
 
-        # Two sphere covers per body, both in the body's parent-joint frame: a fine one
-        # (radius <= sphere_radius) and a coarse one merged from it (radius <= coarse_radius).
-        fine = [
-            cover_geometry(g.geometry, np.asarray(g.placement.homogeneous), sphere_radius)
-            for g in gm.geometryObjects[:n_robot]
-        ]
-        self._fine = BodySpheres(fine, parents[:n_robot])
-        self._coarse = BodySpheres(
-            [merge_spheres(c, r, coarse_radius) for c, r in fine], parents[:n_robot]
-        )
+        # Covers and certified tables depend on the robot alone and take most of the
+        # construction time: checkers of one RobotModel share them (read-only).
+        robot_cache = _ROBOT_CACHE.setdefault(robot, {})
+        cache_key = (sphere_radius, coarse_radius, table_cells, table_cells_2d)
+        cached = robot_cache.get(cache_key)
+        if cached is None:
+            # Two sphere covers per body, both in the body's parent-joint frame: a fine one
+            # (radius <= sphere_radius) and a coarse one merged from it (<= coarse_radius).
+            fine = [
+                cover_geometry(g.geometry, np.asarray(g.placement.homogeneous), sphere_radius)
+                for g in gm.geometryObjects[:n_robot]
+            ]
+            self._fine = BodySpheres(fine, parents[:n_robot])
+            self._coarse = BodySpheres(
+                [merge_spheres(c, r, coarse_radius) for c, r in fine], parents[:n_robot]
+            )
+        else:
+            self._fine, self._coarse, _ = cached
         # Body-obstacle pair index per stored coarse body (the coarse storage order).
         self._obstacle_pair_stored = self._obstacle_pair[self._coarse.order]
         self._pin_idx = np.array([j.idx_q for j in robot.arm_joints])
         self._continuous = np.array([j.kind == "continuous" for j in robot.arm_joints])
         self._table_cells = table_cells
         self._table_cells_2d = table_cells_2d
-        self._tables = self._certified_tables(varying)
+        if cached is None:
+            self._tables = self._certified_tables(varying)
+            robot_cache[cache_key] = (self._fine, self._coarse, self._tables)
+        else:
+            self._tables = cached[2]
+        # Transposed (cells + 1, pairs), True where a pair is *not* certified free: one
+        # contiguous row per state.
+        self._tables_t = {
+            key: (pairs, np.ascontiguousarray(~table.T))
+            for key, (pairs, table) in self._tables.items()
+        }
         tabled = {p for pairs, _ in self._tables.values() for p in pairs.tolist()}
         # The other self pairs: every coarse sphere of one body against every coarse sphere
-        # of the other, contiguous by pair so that one reduceat gives the per-pair answer.
+        # of the other, as sphere pairs (self_a[k], self_b[k]) contiguous by pair.
         sa, sb, starts, pair_ids = [], [], [], []
         total = 0
         for p, (a, b) in enumerate(varying):
@@ -140,8 +175,18 @@ class CollisionChecker:
         self._self_b = np.concatenate(sb) if sb else np.zeros(0, dtype=int)
         self._self_starts = np.asarray(starts, dtype=int)
         radii = self._coarse.radius
-        self._self_reach2 = (radii[self._self_a] + radii[self._self_b]) ** 2
+        self._self_reach = radii[self._self_a] + radii[self._self_b]  #: contact distance [m]
+        self._self_reach2 = self._self_reach**2
+        # The float32 batch test pads by 1e-5 m, ten times its worst round-off.
+        self._self_reach2_32 = ((self._self_reach + 1e-5) ** 2).astype(np.float32)[:, None]
+        # Self pair of each sphere pair.
+        self._self_pair_of = np.repeat(
+            self._self_pairs, np.diff(np.append(self._self_starts, len(self._self_a)))
+        )
         self._reach_center, self._reach_radius = self._reach_sphere()
+        self._reach_grid = self._build_reach_grid()
+        self._continuous_list = self._continuous.tolist()
+        self._build_single_layout()
 
     # --- public API -----------------------------------------------------------------------
 
@@ -152,7 +197,7 @@ class CollisionChecker:
 
     @property
     def pair_count(self) -> int:
-        """Collision pairs of the exact check (self and robot-obstacle)."""
+        """Collision pairs of the exact check (self, robot-obstacle and constant self pairs)."""
         return len(self.geom_model.collisionPairs)
 
     @property
@@ -168,28 +213,98 @@ class CollisionChecker:
     def is_free(self, q: np.ndarray) -> bool:
         """Whether one configuration is collision-free (fast path, same answer as exact)."""
         start = perf_counter()
-        qs = np.asarray(q, dtype=float)[None]
-        q_pin = self.to_pin_batch(qs)
-        # Pinocchio's forward kinematics beats numpy's per-call overhead for one state.
-        pin.forwardKinematics(self.robot.pin_model, self.data, q_pin[0])
-        placements = np.array([m.homogeneous for m in self.data.oMi])[None]
-        free = self._resolve(self._suspects(qs, placements), q_pin)
+        free = self._one_free(q)
         self.stats.states += 1
         self.stats.time += perf_counter() - start
-        return bool(free[0])
+        return free
 
     def are_free(self, qs: np.ndarray) -> np.ndarray:
         """Collision-freeness of a batch (N, dof) of configurations: bool array (N,)."""
         start = perf_counter()
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
-        free = np.ones(len(qs), dtype=bool)
-        # Chunks keep the filter's temporaries in cache.
-        for lo in range(0, len(qs), _CHUNK):
-            chunk = qs[lo : lo + _CHUNK]
-            suspects = self._suspects(chunk, self.robot.joint_placements(chunk))
-            free[lo : lo + _CHUNK] = self._resolve(suspects, self.to_pin_batch(chunk))
+        if len(qs) < _SMALL_BATCH:
+            # The one-state path is cheaper than numpy's fixed cost for a few states.
+            free = np.array([self._one_free(q) for q in qs], dtype=bool)
+        else:
+            free = np.ones(len(qs), dtype=bool)
+            # Chunks bound the filter's temporaries (a few MB).
+            for lo in range(0, len(qs), _CHUNK):
+                chunk = qs[lo : lo + _CHUNK]
+                states, pairs = self._suspects(chunk, self.robot.joint_placements(chunk))
+                free[lo : lo + _CHUNK] = self._resolve(states, pairs, self.to_pin_batch(chunk))
         self.stats.states += len(qs)
         self.stats.time += perf_counter() - start
+        return free
+
+    def _one_free(self, q: np.ndarray) -> bool:
+        """The one-state fast path of :meth:`is_free` (without the time and state counts).
+
+        Numpy costs about a microsecond per call whatever the array size, so this path uses
+        pinocchio's forward kinematics, python floats for the table and floor-grid lookups,
+        and a handful of numpy calls for the sphere pairs.
+        """
+        values = np.asarray(q, dtype=float).tolist()
+        x, y, theta = values[0], values[1], values[2]
+        cos_t, sin_t = math.cos(theta), math.sin(theta)
+        q_pin = [x, y, cos_t, sin_t]
+        for value, continuous in zip(values[3:], self._continuous_list, strict=True):
+            if continuous:
+                q_pin += (math.cos(value), math.sin(value))
+            else:
+                q_pin.append(value)
+        model, data = self.robot.pin_model, self.data
+        pin.forwardKinematics(model, data, np.array(q_pin))
+
+        # Self pairs in certified tables: the cell's list of pairs not certified free.
+        suspects: list[int] = []
+        for axes, patterns, pattern_of, outside in self._single_tables:
+            flat = 0
+            for arm_index, lower, scale, cells, continuous in axes:
+                value = values[3 + arm_index]
+                if continuous:
+                    value = (value - lower) % _TWO_PI + lower
+                cell = math.floor((value - lower) * scale)
+                if not 0 <= cell < cells:
+                    flat = outside
+                    break
+                flat = flat * cells + cell
+            suspects += patterns[pattern_of[flat]]
+
+        # Coarse sphere centres of every body: one matmul of the joint frames with the
+        # spheres' homogeneous local coordinates, laid out (joint, 4, slot).
+        oMi = data.oMi
+        frames = np.array([oMi[j].homogeneous for j in self._single_joints])
+        world = np.matmul(frames, self._single_local).ravel()
+        if len(self._self_pairs):
+            delta = world.take(self._single_a) - world.take(self._single_b)  # (3, sphere pairs)
+            delta *= delta
+            near = np.flatnonzero(delta.sum(axis=0) <= self._self_reach2)
+            if len(near):
+                suspects += dict.fromkeys(self._self_pair_of[near].tolist())
+
+        # Obstacles: the floor grid names the few within reach of the base, if any.
+        if self.field.count:
+            ax = x + cos_t * self._anchor[0] - sin_t * self._anchor[1]
+            ay = y + sin_t * self._anchor[0] + cos_t * self._anchor[1]
+            r00, r01, r10, r11, tx, ty = self._root_xy
+            near_obstacles = self._reach_grid.candidates(
+                r00 * ax + r01 * ay + tx, r10 * ax + r11 * ay + ty
+            )
+            if near_obstacles:
+                suspects += self._obstacle_suspects_one(world, near_obstacles)
+
+        if not suspects:
+            return True
+        gm, gd = self.geom_model, self.geom_data
+        pin.updateGeometryPlacements(model, data, gm, gd)  # from data.oMi above
+        checked = 0
+        free = True
+        for p in suspects:
+            checked += 1
+            if pin.computeCollision(gm, gd, p):
+                free = False
+                break
+        self.stats.exact_pairs += checked
         return free
 
     def exact_is_free(self, q: np.ndarray) -> bool:
@@ -209,8 +324,17 @@ class CollisionChecker:
         for k, result in enumerate(self.geom_data.collisionResults):
             if result.isCollision():
                 pair = self.geom_model.collisionPairs[k]
-                hits.append((_body(self.names[pair.first]), _body(self.names[pair.second])))
+                hits.append((self.body_name(pair.first), self.body_name(pair.second)))
         return CollisionReport(not hits, tuple(hits))
+
+    def body_name(self, geometry: int) -> str:
+        """Name of a geometry in reports: the link of a robot body (pinocchio names robot
+        geometries ``link_0``, ``link_1`` ...), the obstacle's own name otherwise."""
+        name = self.names[geometry]
+        if geometry >= self.n_robot:
+            return name
+        head, _, tail = name.rpartition("_")
+        return head if head and tail.isdigit() else name
 
     def to_pin_batch(self, qs: np.ndarray) -> np.ndarray:
         """Pinocchio q vectors (N, nq) of a batch of configurations."""
@@ -228,65 +352,133 @@ class CollisionChecker:
         """World centres (S, 3), radii (S,) and body index (S,) of a cover of every body."""
         spheres = self._fine if fine else self._coarse
         placements = self.robot.joint_placements(np.asarray(q, dtype=float)[None])
-        return spheres.world(placements)[:, :, 0].T, spheres.radius.copy(), spheres.body.copy()
+        return spheres.world(placements)[:, :, 0], spheres.radius.copy(), spheres.body.copy()
 
     # --- the filter -----------------------------------------------------------------------
 
-    def _suspects(self, qs: np.ndarray, placements: np.ndarray) -> np.ndarray:
-        """(N, pairs) mask of the collision pairs the sphere filter cannot clear."""
-        n = len(qs)
-        suspects = np.zeros((n, self._checked_pairs), dtype=bool)
-        for key, (pairs, tables) in self._tables.items():
-            suspects[:, pairs] = ~tables[:, self._table_index(qs, key)].T
-        coarse = self._coarse
-        centers = coarse.world(placements)  # (3, S, N)
+    def _suspects(self, qs: np.ndarray, placements: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The (state, pair)s the filter cannot clear, as two index arrays.
+
+        Sorted by state and, within a state, by increasing clearance of the pair's spheres
+        (most overlapping first), so that a colliding state tends to stop at its first exact
+        check; uncertified table cells lie within millimetres of a contact and come first of
+        all. Kept sparse: there are a few suspects per state, and a dense (N, pairs) mask
+        would cost more to fill and scan than the whole filter.
+        """
+        states: list[np.ndarray] = []
+        pairs: list[np.ndarray] = []
+        clearances: list[np.ndarray] = []
+        for key, (tabled, tables_t) in self._tables_t.items():
+            n, p = _nonzero(np.take(tables_t, self._table_index(qs, key), axis=0))
+            states.append(n)
+            pairs.append(tabled[p])
+            clearances.append(np.full(len(n), -np.inf))
+        centers = self._coarse.world(placements)  # (S, 3, N)
         if len(self._self_pairs):
-            delta = np.take(centers, self._self_a, axis=1) - np.take(centers, self._self_b, axis=1)
-            d2 = delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2]
-            near = np.logical_or.reduceat(
-                d2 <= self._self_reach2[:, None], self._self_starts, axis=0
-            )
-            suspects[:, self._self_pairs] = near.T
+            self._self_suspects(placements, centers, states, pairs, clearances)
         if self.field.count:
-            self._obstacle_suspects(placements, centers, suspects)
-        return suspects
+            self._obstacle_suspects(placements, centers, states, pairs, clearances)
+        state = np.concatenate(states)
+        order = np.lexsort((np.concatenate(clearances), state))
+        return state[order], np.concatenate(pairs)[order]
+
+    def _self_suspects(
+        self,
+        placements: np.ndarray,
+        centers: np.ndarray,
+        states: list[np.ndarray],
+        pairs: list[np.ndarray],
+        clearances: list[np.ndarray],
+    ) -> None:
+        """Append the untabled self pairs whose coarse spheres overlap, once per state."""
+        # Float32, relative to the base position: coordinates of at most a few metres keep
+        # round-off below 1e-6 m, far inside the 1e-5 m padding of _self_reach2_32; half the
+        # memory traffic of the gathers below.
+        local = np.empty(centers.shape, dtype=np.float32)
+        np.subtract(centers[:, :2], placements[:, 1, :2, 3].T, out=local[:, :2])
+        local[:, 2] = centers[:, 2]
+        delta = np.take(local, self._self_a, axis=0)
+        delta -= np.take(local, self._self_b, axis=0)
+        delta *= delta
+        d2 = delta[:, 0] + delta[:, 1] + delta[:, 2]  # (sphere pairs, N)
+        # Few sphere pairs are near: their (sphere pair, state) list is far cheaper than a
+        # reduction over all sphere pairs. Several sphere pairs may flag one pair: keep its
+        # smallest clearance.
+        k, n = _nonzero(d2 <= self._self_reach2_32)
+        if not len(k):
+            return
+        clearance = np.sqrt(d2[k, n]) - self._self_reach[k]
+        key = n * self._checked_pairs + self._self_pair_of[k]
+        order = np.lexsort((clearance, key))
+        key = key[order]
+        first = np.ones(len(key), dtype=bool)
+        first[1:] = key[1:] != key[:-1]
+        key = key[first]
+        states.append(key // self._checked_pairs)
+        pairs.append(key % self._checked_pairs)
+        clearances.append(clearance[order][first])
 
     def _obstacle_suspects(
-        self, placements: np.ndarray, centers: np.ndarray, suspects: np.ndarray
+        self,
+        placements: np.ndarray,
+        centers: np.ndarray,
+        states: list[np.ndarray],
+        pairs: list[np.ndarray],
+        clearances: list[np.ndarray],
     ) -> None:
+        """Append the robot-obstacle pairs whose coarse spheres touch the obstacle."""
         # Stage 0: obstacles within the robot's reach of where the base stands.
-        anchor = transform_points(placements[:, 1], self._reach_center)
-        cand, cand_obstacle = np.nonzero(self.field.distances(anchor) <= self._reach_radius)
+        anchor = transform_points(placements[:, 1, :2], self._reach_center)
+        cand, cand_obstacle = _nonzero(self._reach_grid.lookup(anchor))
         if not len(cand):
             return
-        # Stage 1: coarse spheres of every body against each nearby obstacle.
+        # Stage 1: coarse spheres of every body against each nearby obstacle; per body,
+        # the smallest clearance of its spheres.
         coarse = self._coarse
         dist = self.field.distances_columns(np.take(centers, cand, axis=2), cand_obstacle)
-        stored, hit_c = np.nonzero(coarse.reduce(dist <= coarse.radius[:, None]))
-        if not len(hit_c):
-            return
-        bodies = coarse.order[stored]
-        suspects[cand[hit_c], self._obstacle_pair[bodies, cand_obstacle[hit_c]]] = True
+        dist -= coarse.radius[:, None]  # (S, C)
+        body_clearance = np.minimum.reduceat(dist, coarse.segment_starts, axis=0)
+        stored, hit_c = _nonzero(body_clearance <= 0.0)
+        states.append(cand[hit_c])
+        pairs.append(self._obstacle_pair_stored[stored, cand_obstacle[hit_c]])
+        clearances.append(body_clearance[stored, hit_c])
 
-    def _resolve(self, suspects: np.ndarray, q_pin: np.ndarray) -> np.ndarray:
-        """Exact coal checks of the suspect pairs; True where no suspect pair collides."""
-        free = np.ones(len(suspects), dtype=bool)
-        rows, cols = np.nonzero(suspects)
-        if not len(rows):
+    def _obstacle_suspects_one(self, world: np.ndarray, obstacles: tuple[int, ...]) -> list[int]:
+        """One state's obstacle pairs the coarse spheres cannot clear.
+
+        ``world`` is the flat (joint, 4, slot) sphere layout of :meth:`is_free`;
+        ``obstacles`` the obstacles within reach.
+        """
+        index = np.array(obstacles)
+        centers = world.take(self._single_index).T[:, :, None]  # (S, 3, 1)
+        dist = self.field.distances_columns(centers, index)  # (S, K)
+        stored, k = _nonzero(self._coarse.reduce(dist <= self._coarse.radius[:, None]))
+        return self._obstacle_pair_stored[stored, index[k]].tolist()
+
+    def _resolve(self, states: np.ndarray, pairs: np.ndarray, q_pin: np.ndarray) -> np.ndarray:
+        """Exact coal checks of the suspect (state, pair)s, grouped by state.
+
+        Returns True for every state of ``q_pin`` none of whose suspects collides; a state's
+        checks stop at its first collision.
+        """
+        free = np.ones(len(q_pin), dtype=bool)
+        if not len(states):
             return free
         model, data, gm, gd = self.robot.pin_model, self.data, self.geom_model, self.geom_data
-        bounds = np.flatnonzero(np.diff(rows)) + 1
-        starts = np.concatenate([[0], bounds])
-        for start, pairs in zip(starts.tolist(), np.split(cols, bounds), strict=True):
-            n = int(rows[start])
-            pin.updateGeometryPlacements(model, data, gm, gd, q_pin[n])
-            for checked, p in enumerate(pairs.tolist(), start=1):
-                if pin.computeCollision(gm, gd, p):
+        update, collide = pin.updateGeometryPlacements, pin.computeCollision
+        bounds = [0, *(np.flatnonzero(np.diff(states)) + 1).tolist(), len(states)]
+        state_list, pair_list = states.tolist(), pairs.tolist()
+        checked = 0
+        # Plain python: numpy's per-call cost would dominate these few iterations.
+        for lo, hi in itertools.pairwise(bounds):
+            n = state_list[lo]
+            update(model, data, gm, gd, q_pin[n])
+            for p in pair_list[lo:hi]:
+                checked += 1
+                if collide(gm, gd, p):
                     free[n] = False
-                    self.stats.exact_pairs += checked
                     break
-            else:
-                self.stats.exact_pairs += len(pairs)
+        self.stats.exact_pairs += checked
         return free
 
     # --- construction helpers ---------------------------------------------------------------
@@ -375,15 +567,90 @@ class CollisionChecker:
             flat = flat * cells + index
         return np.where(inside, flat, cells ** len(key))
 
+    def _build_reach_grid(self) -> ReachGrid:
+        """Stage 0 of the obstacle filter as a floor lookup of the reach sphere's centre.
+
+        The planar root joint keeps the base frame at one height, so the reach sphere's
+        centre moves in a horizontal plane. ``_anchor`` and ``_root_xy`` give its floor
+        position in python floats: world = root (Rz(theta) anchor + (x, y)).
+        """
+        root = self.robot.pin_model.jointPlacements[1]
+        rotation, translation = np.asarray(root.rotation), np.asarray(root.translation)
+        if not np.allclose(rotation[2], [0.0, 0.0, 1.0], atol=1e-12):
+            raise RobotModelError(
+                "the planar base joint must move in a horizontal plane",
+                source=self.robot.config_path,
+            )
+        center = self._reach_center
+        self._anchor = (float(center[0]), float(center[1]))
+        self._root_xy = (
+            *(float(v) for v in rotation[:2, :2].ravel()),
+            float(translation[0]),
+            float(translation[1]),
+        )
+        height = float(center[2] + translation[2])
+        return ReachGrid(self.field, height, self._reach_radius)
+
+    def _build_single_layout(self) -> None:
+        """Arrays of the one-state path of :meth:`is_free`.
+
+        Coarse spheres go in a (joint, 4, slot) block of homogeneous local coordinates so
+        that one matmul with the joint frames (joint, 4, 4) places all of them; flat indices
+        into its result then gather the x, y, z rows of any list of spheres.
+        """
+        # Pinocchio's q is written in joint order: (x, y, cos, sin) of the planar base, then
+        # each arm joint's value, or (cos, sin) for a continuous one.
+        expected = 4
+        for joint in self.robot.arm_joints:
+            if joint.idx_q != expected:
+                raise RobotModelError(
+                    "unexpected pinocchio configuration layout", source=self.robot.config_path
+                )
+            expected += 2 if joint.kind == "continuous" else 1
+        coarse = self._coarse
+        joints, first, counts = np.unique(coarse.joint, return_index=True, return_counts=True)
+        block = np.searchsorted(joints, coarse.joint)
+        slot = np.arange(len(coarse)) - first[block]
+        width = int(counts.max())
+        local = np.zeros((len(joints), 4, width))
+        local[block, :3, slot] = coarse.local
+        local[block, 3, slot] = 1.0
+        self._single_joints = joints.tolist()
+        self._single_local = local
+        self._single_index = block * 4 * width + np.arange(3)[:, None] * width + slot  # (3, S)
+        self._single_a = self._single_index[:, self._self_a]
+        self._single_b = self._single_index[:, self._self_b]
+        # Certified tables: per table, its axes and the pairs left to check in each cell
+        # (as python tuples of the few distinct cell patterns).
+        self._single_tables = []
+        for key, (pairs, table) in self._tables.items():
+            cells = self._table_cells if len(key) == 1 else self._table_cells_2d
+            axes = []
+            for arm_index in key:
+                joint = self.robot.arm_joints[arm_index]
+                scale = cells / (joint.upper - joint.lower)
+                axes.append((arm_index, joint.lower, scale, cells, joint.kind == "continuous"))
+            patterns, inverse = np.unique(table.T, axis=0, return_inverse=True)
+            suspect_lists = [tuple(pairs[~pattern].tolist()) for pattern in patterns]
+            self._single_tables.append(
+                (tuple(axes), suspect_lists, inverse.ravel().tolist(), cells ** len(key))
+            )
+
     def _reach_sphere(self) -> tuple[np.ndarray, float]:
         """A sphere in the base frame containing the whole robot in every arm configuration.
 
         Centred on the first arm joint; an arm body can be no farther from it than the sum
-        of the fixed joint offsets down its chain plus its own sphere cover.
+        of the fixed joint offsets down its chain, plus the travel of any prismatic joint on
+        the way, plus its own sphere cover.
         """
         model = self.robot.pin_model
         first = self.robot.arm_joints[0].pin_id
         center = np.asarray(model.jointPlacements[first].translation)
+        travel = {
+            j.pin_id: max(abs(j.lower), abs(j.upper))
+            for j in self.robot.arm_joints
+            if j.kind == "prismatic"
+        }
         fine = self._fine
         radius = 0.0
         for s in range(len(fine)):
@@ -392,7 +659,10 @@ class CollisionChecker:
                 bound = float(np.linalg.norm(fine.local[s] - center))
             else:
                 bound = float(np.linalg.norm(fine.local[s]))
-                while joint != first:
+                while True:
+                    bound += travel.get(joint, 0.0)
+                    if joint == first:
+                        break
                     bound += float(np.linalg.norm(model.jointPlacements[joint].translation))
                     joint = int(model.parents[joint])
             radius = max(radius, bound + float(fine.radius[s]))
@@ -407,7 +677,7 @@ class CollisionChecker:
         for p in range(self._checked_pairs, len(self.geom_model.collisionPairs)):
             if pin.computeCollision(self.geom_model, self.geom_data, p):
                 pair = self.geom_model.collisionPairs[p]
-                a, b = _body(self.names[pair.first]), _body(self.names[pair.second])
+                a, b = self.body_name(pair.first), self.body_name(pair.second)
                 raise RobotModelError(
                     f"bodies '{a}' and '{b}' are rigidly attached and always in collision at the "
                     f"locked joint values; add [{a}, {b}] to 'disable_collisions' or change "
@@ -416,11 +686,57 @@ class CollisionChecker:
                 )
 
 
+#: Robot-only parts of a checker (fine and coarse covers, certified tables) per robot model
+#: and construction parameters; they live as long as the robot model does.
+_ROBOT_CACHE: weakref.WeakKeyDictionary[
+    RobotModel,
+    dict[
+        tuple[float, float, int, int],
+        tuple[BodySpheres, BodySpheres, dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]]],
+    ],
+] = weakref.WeakKeyDictionary()
+
 #: Configurations per filter pass in :meth:`CollisionChecker.are_free`.
-_CHUNK = 256
+_CHUNK = 512
+
+#: Batches smaller than this take the one-state path (faster below about ten states).
+_SMALL_BATCH = 12
+
+_TWO_PI = 2.0 * math.pi
 
 
-def _body(geometry_name: str) -> str:
-    """Link name of a pinocchio geometry name (``link_0`` -> ``link``)."""
-    head, _, tail = geometry_name.rpartition("_")
-    return head if head and tail.isdigit() else geometry_name
+def _constant_pairs(robot: RobotModel) -> list[tuple[int, int]]:
+    """Self pairs of bodies on the same joint that neither the SRDF nor the config disables.
+
+    Pinocchio's ``addAllCollisionPairs`` (used by :class:`RobotModel`) leaves out every pair
+    of geometries with the same parent joint, so the robot model has none of these; with the
+    torso, head and left arm locked onto the base they are real pairs, constant in time.
+    """
+    model, geoms = robot.pin_model, robot.geom_model.copy()
+    geoms.removeAllCollisionPairs()
+    objects = geoms.geometryObjects
+    for a in range(len(objects)):
+        for b in range(a + 1, len(objects)):
+            if objects[a].parentJoint == objects[b].parentJoint:
+                geoms.addCollisionPair(pin.CollisionPair(a, b))
+    if robot.srdf_path is not None:
+        pin.removeCollisionPairs(model, geoms, str(robot.srdf_path))
+    link = [model.frames[g.parentFrame].name for g in objects]
+    disabled = {frozenset(pair) for pair in robot.config.disable_collisions}
+    # Geometries of one link are pieces of one body: never a pair.
+    return [
+        (p.first, p.second)
+        for p in geoms.collisionPairs
+        if link[p.first] != link[p.second]
+        and frozenset((link[p.first], link[p.second])) not in disabled
+    ]
+
+
+def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column indices of the True entries of a 2-D mask, row-major.
+
+    Same as ``np.nonzero`` for 2-D arrays, about ten times faster: numpy's n-D nonzero
+    is slow, its flat one is not.
+    """
+    rows, cols = divmod(np.flatnonzero(mask), mask.shape[1])
+    return rows, cols

@@ -7,6 +7,7 @@ cylinders; a mesh is bounded by its local axis-aligned box).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -134,19 +135,103 @@ class ShapeField:
         return np.sqrt((excess * excess).sum(axis=-1)) - self.rho[index]
 
     def distances_columns(self, points: np.ndarray, index: np.ndarray) -> np.ndarray:
-        """Distance lower bounds of points (3, S, C) to the shape ``index[c]`` of column c.
+        """Distance lower bounds of points (S, 3, C) to the shape ``index[c]`` of column c.
 
-        The (3, S, C) layout is the one :meth:`hsplan.world.bodies.BodySpheres.world`
-        produces; the result has shape (S, C).
+        The (S, 3, C) layout is the one :meth:`hsplan.world.bodies.BodySpheres.world`
+        produces; the result has shape (S, C) [m].
         """
-        delta = points - self.origin[index].T[:, None, :]
-        if self.axis_aligned:
-            local = delta
-        else:
-            rt = self.rot_t[index].transpose(1, 2, 0)  # (3, 3, C)
-            local = (
-                rt[:, None, 0] * delta[0] + rt[:, None, 1] * delta[1] + rt[:, None, 2] * delta[2]
+        delta = points - self.origin[index].T  # (S, 3, C)
+        x, y, z = delta[:, 0], delta[:, 1], delta[:, 2]
+        if not self.axis_aligned:
+            rt = self.rot_t[index]  # (C, 3, 3): local_i = sum_j rt[i, j] delta_j
+            x, y, z = (
+                rt[:, 0, 0] * x + rt[:, 0, 1] * y + rt[:, 0, 2] * z,
+                rt[:, 1, 0] * x + rt[:, 1, 1] * y + rt[:, 1, 2] * z,
+                rt[:, 2, 0] * x + rt[:, 2, 1] * y + rt[:, 2, 2] * z,
             )
-        excess = np.maximum(np.abs(local) - self.half[index].T[:, None, :], 0.0)
-        sq = excess[0] * excess[0] + excess[1] * excess[1] + excess[2] * excess[2]
+        half = self.half[index]
+        sq = np.zeros(x.shape)
+        for coordinate, h in ((x, half[:, 0]), (y, half[:, 1]), (z, half[:, 2])):
+            excess = np.maximum(np.abs(coordinate) - h, 0.0)
+            sq += excess * excess
         return np.sqrt(sq) - self.rho[index]
+
+
+class ReachGrid:
+    """Which obstacles a robot standing somewhere on the floor may reach: a table lookup.
+
+    The robot fits in its reach sphere (radius ``reach`` [m]) whose centre, the anchor, moves
+    in the horizontal plane at ``height`` [m]. Square floor cells of side ``cell`` [m] list
+    the obstacles whose distance lower bound from the cell's centre (at that height) is at
+    most ``reach`` plus the cell's half diagonal. The lower bound being 1-Lipschitz (it is the
+    exact distance to a convex primitive), no anchor in a cell is within reach of an obstacle
+    the cell does not list; outside the grid no obstacle is within reach. Replaces a distance
+    computation to every obstacle by one index computation.
+    """
+
+    def __init__(
+        self,
+        field: ShapeField,
+        height: float,
+        reach: float,
+        cell: float = 0.05,
+        max_cells: int = 512,
+    ) -> None:
+        self.count = field.count
+        if not field.count:
+            self.lower, self.cell, self.shape = np.zeros(2), 1.0, (0, 0)
+            self._x0 = self._y0 = 0.0
+            self.mask = np.zeros((1, 0), dtype=bool)
+            self._pattern_of: list[int] = [0]
+            self._patterns: list[tuple[int, ...]] = [()]
+            return
+        # Bounding sphere of each primitive around its origin: the grid's extent.
+        bound = np.linalg.norm(field.half, axis=1) + field.rho
+        margin = reach + 2.0 * cell
+        lower = (field.origin[:, :2] - bound[:, None]).min(axis=0) - margin
+        upper = (field.origin[:, :2] + bound[:, None]).max(axis=0) + margin
+        cell = max(cell, float((upper - lower).max()) / max_cells)
+        nx, ny = np.ceil((upper - lower) / cell).astype(int).tolist()
+        slack = reach + cell * np.sqrt(0.5)  # reach plus the half diagonal of a cell
+        near = np.zeros((nx, ny, field.count), dtype=bool)
+        for o in range(field.count):
+            # Only the cells within the obstacle's bounding circle plus the margin can be
+            # within reach of it.
+            lo = np.floor((field.origin[o, :2] - bound[o] - margin - lower) / cell).astype(int)
+            hi = np.ceil((field.origin[o, :2] + bound[o] + margin - lower) / cell).astype(int)
+            (x0, y0), (x1, y1) = np.maximum(lo, 0), np.minimum(hi, (nx, ny))
+            gx = lower[0] + cell * (np.arange(x0, x1) + 0.5)
+            gy = lower[1] + cell * (np.arange(y0, y1) + 0.5)
+            points = np.stack(np.meshgrid(gx, gy, [height], indexing="ij"), axis=-1).reshape(-1, 3)
+            d = field.distances_to(points, np.full(len(points), o))
+            near[x0:x1, y0:y1, o] = (d <= slack).reshape(x1 - x0, y1 - y0)
+        # The last row stands for "outside the grid": nothing within reach.
+        self.mask = np.vstack(
+            [near.reshape(nx * ny, field.count), np.zeros((1, field.count), bool)]
+        )
+        self.lower, self.cell, self.shape = lower, cell, (nx, ny)
+        self._x0, self._y0 = float(lower[0]), float(lower[1])
+        # Few distinct obstacle sets occur: python tuples of them for the one-state lookup
+        # (rows packed to bytes, so that finding the distinct ones is a 1-D sort).
+        packed = np.packbits(self.mask, axis=1)
+        rows = np.ascontiguousarray(packed).view(np.dtype((np.void, packed.shape[1]))).ravel()
+        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+        self._patterns = [tuple(np.flatnonzero(self.mask[i]).tolist()) for i in first]
+        self._pattern_of = inverse.ravel().tolist()
+
+    def candidates(self, x: float, y: float) -> tuple[int, ...]:
+        """Obstacles possibly within reach of an anchor at (x, y) [m] (python floats)."""
+        nx, ny = self.shape
+        ix = math.floor((x - self._x0) / self.cell)
+        iy = math.floor((y - self._y0) / self.cell)
+        if 0 <= ix < nx and 0 <= iy < ny:
+            return self._patterns[self._pattern_of[ix * ny + iy]]
+        return self._patterns[self._pattern_of[-1]]
+
+    def lookup(self, xy: np.ndarray) -> np.ndarray:
+        """(N, count) mask of the obstacles possibly within reach of anchors xy (N, 2) [m]."""
+        nx, ny = self.shape
+        index = np.floor((xy - self.lower) / self.cell).astype(np.int64)
+        ix, iy = index[:, 0], index[:, 1]
+        inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+        return np.take(self.mask, np.where(inside, ix * ny + iy, nx * ny), axis=0)

@@ -7,8 +7,14 @@ mesh checks that cannot find a contact; they never decide that something collide
 
 from __future__ import annotations
 
+import hashlib
+
 import coal
 import numpy as np
+
+#: Covers of the meshes seen so far, in their own frame, by mesh content and radius bound.
+_MESH_COVERS: dict[tuple[bytes, float], tuple[np.ndarray, np.ndarray]] = {}
+_MESH_COVERS_SIZE = 512
 
 
 def cover_triangles(triangles: np.ndarray, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
@@ -97,11 +103,17 @@ def cover_geometry(
     cylinders and capsules as solids; anything else by its bounding sphere.
     """
     if isinstance(geometry, coal.BVHModelBase):
-        vertices = np.asarray(geometry.vertices())
+        vertices = np.asarray(geometry.vertices(), dtype=float)
         tris = np.array(
             [[geometry.tri_indices(i)[k] for k in range(3)] for i in range(geometry.num_tris)]
         )
-        centers, radii = cover_triangles(vertices[tris], max_radius)
+        # Robots repeat meshes (left and right arm, four fingers): cover each one once.
+        key = (hashlib.sha1(vertices.tobytes() + tris.tobytes()).digest(), float(max_radius))
+        if key not in _MESH_COVERS:
+            if len(_MESH_COVERS) >= _MESH_COVERS_SIZE:
+                _MESH_COVERS.pop(next(iter(_MESH_COVERS)))
+            _MESH_COVERS[key] = cover_triangles(vertices[tris], max_radius)
+        centers, radii = _MESH_COVERS[key]
     elif isinstance(geometry, coal.Box):
         centers, radii = cover_box(np.asarray(geometry.halfSide), max_radius)
     elif isinstance(geometry, coal.Sphere):
