@@ -113,27 +113,16 @@ class SphereModel:
         n = counts[group]
         owner = np.repeat(np.arange(len(pose)), n)
         sphere = starts[group][owner] + np.arange(n.sum()) - (np.cumsum(n) - n)[owner]
-        # Written out per coordinate: this stage handles the most elements.
         where = base[pose[owner]]
         c, s = np.cos(where[:, 2]), np.sin(where[:, 2])
         local = self.centers[sphere]
-        o = obstacle[owner]
-        dx = where[:, 0] + c * local[:, 0] - s * local[:, 1] - field.origin[o, 0]
-        dy = where[:, 1] + s * local[:, 0] + c * local[:, 1] - field.origin[o, 1]
-        dz = local[:, 2] - field.origin[o, 2]
-        if not field.axis_aligned:
-            rt = field.rot_t[o]
-            dx, dy, dz = (
-                rt[:, 0, 0] * dx + rt[:, 0, 1] * dy + rt[:, 0, 2] * dz,
-                rt[:, 1, 0] * dx + rt[:, 1, 1] * dy + rt[:, 1, 2] * dz,
-                rt[:, 2, 0] * dx + rt[:, 2, 1] * dy + rt[:, 2, 2] * dz,
-            )
-        half = field.half[o]
-        ex = np.maximum(np.abs(dx) - half[:, 0], 0.0)
-        ey = np.maximum(np.abs(dy) - half[:, 1], 0.0)
-        ez = np.maximum(np.abs(dz) - half[:, 2], 0.0)
-        reach = np.maximum(self.radii[sphere] - shrink, 0.0) + field.rho[o]
-        touching = ex * ex + ey * ey + ez * ez <= reach * reach
+        touching = field.touching(
+            where[:, 0] + c * local[:, 0] - s * local[:, 1],
+            where[:, 1] + s * local[:, 0] + c * local[:, 1],
+            local[:, 2],
+            obstacle[owner],
+            np.maximum(self.radii[sphere] - shrink, 0.0),
+        )
         return pose[owner[touching]]
 
 

@@ -45,6 +45,10 @@ class ReachabilityParams(BaseModel):
     seed: int = Field(default=0, description="Seed of the arm samples.")
 
 
+#: Maps read in this process, by file, with the file's modification time when read.
+_LOADED: dict[Path, tuple[int | None, ReachabilityMap]] = {}
+
+
 class CacheError(HsplanError):
     """The cache folder cannot be used."""
 
@@ -279,10 +283,17 @@ def load_or_build(
     """The cached map, rebuilt if missing, stale or corrupt. Returns (map, file, built)."""
     params = params or ReachabilityParams()
     folder = cache_dir if cache_dir is not None else default_cache_dir()
+    fingerprint = robot_fingerprint(robot, params)
     path = cache_path(robot, params, folder)
     if not rebuild:
-        cached = read_map(path, robot_fingerprint(robot, params))
+        # One read per file per process: scenes loaded one after another share the map.
+        stamp = path.stat().st_mtime_ns if path.is_file() else None
+        memo = _LOADED.get(path)
+        if memo is not None and memo[0] == stamp and memo[1].fingerprint == fingerprint:
+            return memo[1], path, False
+        cached = read_map(path, fingerprint)
         if cached is not None:
+            _LOADED[path] = (stamp, cached)
             return cached, path, False
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -296,4 +307,5 @@ def load_or_build(
         ) from None
     built = build_map(robot, params, progress=progress)
     save_map(built, path)
+    _LOADED[path] = (path.stat().st_mtime_ns, built)
     return built, path, True

@@ -134,6 +134,25 @@ class ShapeField:
         excess = np.maximum(np.abs(local) - self.half[index], 0.0)
         return np.sqrt((excess * excess).sum(axis=-1)) - self.rho[index]
 
+    def _squared_excess(
+        self, x: np.ndarray, y: np.ndarray, z: np.ndarray, index: np.ndarray
+    ) -> np.ndarray:
+        """Squared distance to the boxes ``index`` of offsets (x, y, z) = point - origin [m],
+        coordinate by coordinate (broadcasting; the index arrays' shape is the last axes')."""
+        if not self.axis_aligned:
+            rt = self.rot_t[index]  # local_i = sum_j rt[i, j] delta_j
+            x, y, z = (
+                rt[..., 0, 0] * x + rt[..., 0, 1] * y + rt[..., 0, 2] * z,
+                rt[..., 1, 0] * x + rt[..., 1, 1] * y + rt[..., 1, 2] * z,
+                rt[..., 2, 0] * x + rt[..., 2, 1] * y + rt[..., 2, 2] * z,
+            )
+        half = self.half[index]
+        sq = np.zeros(np.broadcast_shapes(x.shape, y.shape, z.shape))
+        for coordinate, h in ((x, half[..., 0]), (y, half[..., 1]), (z, half[..., 2])):
+            excess = np.maximum(np.abs(coordinate) - h, 0.0)
+            sq += excess * excess
+        return sq
+
     def distances_columns(self, points: np.ndarray, index: np.ndarray) -> np.ndarray:
         """Distance lower bounds of points (S, 3, C) to the shape ``index[c]`` of column c.
 
@@ -141,20 +160,17 @@ class ShapeField:
         produces; the result has shape (S, C) [m].
         """
         delta = points - self.origin[index].T  # (S, 3, C)
-        x, y, z = delta[:, 0], delta[:, 1], delta[:, 2]
-        if not self.axis_aligned:
-            rt = self.rot_t[index]  # (C, 3, 3): local_i = sum_j rt[i, j] delta_j
-            x, y, z = (
-                rt[:, 0, 0] * x + rt[:, 0, 1] * y + rt[:, 0, 2] * z,
-                rt[:, 1, 0] * x + rt[:, 1, 1] * y + rt[:, 1, 2] * z,
-                rt[:, 2, 0] * x + rt[:, 2, 1] * y + rt[:, 2, 2] * z,
-            )
-        half = self.half[index]
-        sq = np.zeros(x.shape)
-        for coordinate, h in ((x, half[:, 0]), (y, half[:, 1]), (z, half[:, 2])):
-            excess = np.maximum(np.abs(coordinate) - h, 0.0)
-            sq += excess * excess
+        sq = self._squared_excess(delta[:, 0], delta[:, 1], delta[:, 2], index)
         return np.sqrt(sq) - self.rho[index]
+
+    def touching(
+        self, x: np.ndarray, y: np.ndarray, z: np.ndarray, index: np.ndarray, radius: np.ndarray
+    ) -> np.ndarray:
+        """Whether spheres at (x, y, z) (M,) [m] of ``radius`` (M,) touch the shapes ``index``."""
+        origin = self.origin[index]
+        sq = self._squared_excess(x - origin[:, 0], y - origin[:, 1], z - origin[:, 2], index)
+        reach = radius + self.rho[index]
+        return sq <= reach * reach
 
 
 class ReachGrid:
