@@ -144,6 +144,19 @@ def test_missing_urdf(tmp_path: Path) -> None:
     assert "field 'urdf': file" in result.stderr and "absent.urdf not found" in result.stderr
 
 
+def test_missing_example_robot_data_file(tmp_path: Path) -> None:
+    robot = yaml.safe_load((ROOT / "configs/robots/pr2_right_arm.yaml").read_text())
+    robot["urdf"] = {"package": "example-robot-data", "path": "pr3_description/urdf/pr3.urdf"}
+    (tmp_path / "robot.yaml").write_text(yaml.safe_dump(robot))
+    path = _scene(tmp_path, _set("robot", "robot.yaml"))
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2
+    assert (
+        "field 'urdf': example-robot-data has no file 'pr3_description/urdf/pr3.urdf'"
+        in result.stderr
+    )
+
+
 def test_unknown_joint_in_robot_config(tmp_path: Path) -> None:
     robot = yaml.safe_load((ROOT / "configs/robots/pr2_right_arm.yaml").read_text())
     robot["locked_joints"]["elbow_of_nobody"] = 0.0

@@ -51,8 +51,8 @@ class ArmJoint:
     axis: np.ndarray  #: unit axis in the joint frame (rotation or translation)
 
 
-def example_robot_data_root() -> Path:
-    """The ``robots`` folder of the installed example-robot-data package."""
+def example_robot_data_root(relative: str, config_path: Path | None, field: str) -> Path:
+    """The installed example-robot-data ``robots`` folder that holds ``relative``."""
     try:
         import example_robot_data as erd
     except ImportError as exc:  # pragma: no cover - a declared dependency
@@ -60,7 +60,12 @@ def example_robot_data_root() -> Path:
             "the example-robot-data loaders are not installed "
             "(pip install example-robot-data-loaders)"
         ) from exc
-    return Path(erd.getModelPath("pr2_description/urdf/pr2.urdf")).resolve()
+    try:
+        return Path(erd.getModelPath(relative)).resolve()
+    except OSError:
+        raise RobotModelError(
+            f"field '{field}': example-robot-data has no file '{relative}'", source=config_path
+        ) from None
 
 
 def resolve_source(
@@ -68,7 +73,7 @@ def resolve_source(
 ) -> tuple[Path, list[str]]:
     """The file a :class:`ModelSource` names, and the mesh package folders to search."""
     if source.package == "example-robot-data":
-        robots = example_robot_data_root()
+        robots = example_robot_data_root(source.path, config_path, field)
         path = robots / source.path
         package_dirs = [str(robots.parent.parent)]
     else:
