@@ -18,12 +18,11 @@ import numpy as np
 from hsplan.robot.model import RobotModel
 from hsplan.world.collision import CollisionChecker
 from hsplan.world.shapes import ShapeField
-from hsplan.world.spheres import cover_geometry
+from hsplan.world.spheres import cover_geometry, group_spheres
 
-#: Radius [m] of the coarse spheres grouping a model's fine spheres (S_b; S_m, whose bodies
-#: are fewer and whose hits are more often real, groups finer).
+#: Radius [m] of the coarse spheres grouping a model's fine spheres (measured fastest on the
+#: six scenes: smaller groups cost more in the first stage than they save in the second).
 COARSE_RADIUS = 0.3
-ARM_COARSE_RADIUS = 0.3
 
 _COVERS: weakref.WeakKeyDictionary[RobotModel, dict[float, list[tuple[np.ndarray, np.ndarray]]]] = (
     weakref.WeakKeyDictionary()
@@ -42,19 +41,8 @@ class SphereModel:
     coarse_radii: np.ndarray
 
     @classmethod
-    def of(
-        cls, centers: np.ndarray, radii: np.ndarray, coarse_radius: float = COARSE_RADIUS
-    ) -> SphereModel:
-        group = _bisect_groups(centers, radii, coarse_radius)
-        count = int(group.max()) + 1 if len(group) else 0
-        coarse_c = np.zeros((count, 3))
-        coarse_r = np.zeros(count)
-        for k in range(count):
-            members = group == k
-            c, r = centers[members], radii[members]
-            lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
-            coarse_c[k] = 0.5 * (lo + hi)
-            coarse_r[k] = float((np.linalg.norm(c - coarse_c[k], axis=1) + r).max())
+    def of(cls, centers: np.ndarray, radii: np.ndarray) -> SphereModel:
+        group, coarse_c, coarse_r = group_spheres(centers, radii, COARSE_RADIUS)
         order = np.argsort(group, kind="stable")
         return cls(centers[order], radii[order], group[order], coarse_c, coarse_r)
 
@@ -126,26 +114,6 @@ class SphereModel:
         return pose[owner[touching]]
 
 
-def _bisect_groups(centers: np.ndarray, radii: np.ndarray, max_radius: float) -> np.ndarray:
-    """Group spheres by bisection until each group's bounding sphere fits ``max_radius``."""
-    group = np.zeros(len(radii), dtype=int)
-    stack = [np.arange(len(radii))]
-    label = 0
-    while stack:
-        idx = stack.pop()
-        c, r = centers[idx], radii[idx]
-        lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
-        center = 0.5 * (lo + hi)
-        if len(idx) == 1 or (np.linalg.norm(c - center, axis=1) + r).max() <= max_radius:
-            group[idx] = label
-            label += 1
-            continue
-        axis = int(np.argmax(hi - lo))
-        order = idx[np.argsort(c[:, axis], kind="stable")]
-        stack.extend((order[: len(order) // 2], order[len(order) // 2 :]))
-    return group
-
-
 def _mesh_covers(robot: RobotModel, radius: float) -> list[tuple[np.ndarray, np.ndarray]]:
     """Covering spheres of every robot body in its parent-joint frame (cached per robot)."""
     per_robot = _COVERS.setdefault(robot, {})
@@ -186,8 +154,6 @@ def sphere_models(
             np.concatenate([c for c, _ in parts[True]]), np.concatenate([r for _, r in parts[True]])
         )
     arm = SphereModel.of(
-        np.concatenate([c for c, _ in parts[False]]),
-        np.concatenate([r for _, r in parts[False]]),
-        ARM_COARSE_RADIUS,
+        np.concatenate([c for c, _ in parts[False]]), np.concatenate([r for _, r in parts[False]])
     )
     return base, arm

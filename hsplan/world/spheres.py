@@ -138,14 +138,15 @@ def cover_geometry(
     return world, radii + 1e-6
 
 
-def merge_spheres(
+def group_spheres(
     centers: np.ndarray, radii: np.ndarray, max_radius: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """A coarser cover of the union of spheres: bisect groups until each fits ``max_radius``.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bisect spheres into groups whose bounding spheres have radius <= ``max_radius``.
 
-    Each output sphere contains all input spheres of its group, so the result still covers
-    whatever the input covered. Used for the region models S_b and S_m.
+    Returns the group of every input sphere (n,) and each group's bounding sphere: centres
+    (k, 3) and radii (k,); a bounding sphere contains all spheres of its group.
     """
+    group = np.zeros(len(radii), dtype=int)
     out_c: list[np.ndarray] = []
     out_r: list[float] = []
     stack = [np.arange(len(radii))]
@@ -156,6 +157,7 @@ def merge_spheres(
         center = 0.5 * (lo + hi)
         radius = float((np.linalg.norm(c - center, axis=1) + r).max())
         if radius <= max_radius or len(idx) == 1:
+            group[idx] = len(out_r)
             out_c.append(center)
             out_r.append(radius)
             continue
@@ -163,4 +165,16 @@ def merge_spheres(
         order = idx[np.argsort(c[:, axis], kind="stable")]
         half = len(order) // 2
         stack.extend((order[:half], order[half:]))
-    return np.asarray(out_c), np.asarray(out_r)
+    return group, np.asarray(out_c).reshape(-1, 3), np.asarray(out_r)
+
+
+def merge_spheres(
+    centers: np.ndarray, radii: np.ndarray, max_radius: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """A coarser cover of the union of spheres: the bounding spheres of :func:`group_spheres`.
+
+    Each output sphere contains all input spheres of its group, so the result still covers
+    whatever the input covered.
+    """
+    _, merged_c, merged_r = group_spheres(centers, radii, max_radius)
+    return merged_c, merged_r
