@@ -12,7 +12,7 @@ times finer before it is accepted.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from time import perf_counter
 from typing import Protocol
 
@@ -48,7 +48,6 @@ class EngineOutcome:
     trace: list[CostPoint]
     counters: Counters
     initial_time: float | None
-    goals: list[np.ndarray] = field(default_factory=list)
     vertex_xy: np.ndarray | None = None  #: base positions of all vertices, for plots
 
 
@@ -240,6 +239,5 @@ class LazyPRMStar:
             trace,
             self.counters,
             initial_time,
-            [self.states[g] for g in self.goal_ids],
             self.states[:, :2].copy(),
         )

@@ -23,7 +23,7 @@ class InverseReachability:
 
     grid: BaseGrid
     scores: np.ndarray  #: (nx, ny, nt) mean reachability score, 0 where unreachable or blocked
-    base_blocked: np.ndarray  #: (nx, ny, nt) True where the base collides at the cell centre
+    base_blocked: np.ndarray  #: (nx, ny, nt) True where the base was found to collide
 
     @property
     def reachable(self) -> np.ndarray:
@@ -45,15 +45,15 @@ def inverse_reachability(
     reach: ReachabilityMap,
     grid: BaseGrid,
     target: np.ndarray,
-    base_free: np.ndarray | None = None,
     *,
     probes: int = 8,
     rng: np.random.Generator | None = None,
 ) -> InverseReachability:
     """Scores of every base cell for ``target`` (4x4 world pose).
 
-    ``probes`` base poses per cell (its centre and uniform draws inside it) are looked up;
-    ``base_free`` (nx, ny, nt) masks cells where the armless robot is collision-free.
+    ``probes`` base poses per cell (its centre and uniform draws inside it) are looked up.
+    Cells where the base collides are not removed here (see ``compute_regions``); goal
+    resolution collision-checks every draw anyway.
     """
     rng = rng or np.random.default_rng(0)
     centers = grid.centers().reshape(-1, 3)
@@ -73,5 +73,4 @@ def inverse_reachability(
         scores, _ = reach.lookup(target_in_base(poses, target))
         total[idx] += scores
     scores = (total / probes).reshape(grid.shape)
-    blocked = np.zeros(grid.shape, dtype=bool) if base_free is None else ~base_free
-    return InverseReachability(grid, np.where(blocked, 0.0, scores), blocked)
+    return InverseReachability(grid, scores, np.zeros(grid.shape, dtype=bool))
