@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from io import BytesIO
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -10,7 +11,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import Polygon, Rectangle
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch, Polygon, Rectangle
 
 from hsplan.io import write_atomic
 from hsplan.planning.result import PlanResult
@@ -20,13 +23,42 @@ if TYPE_CHECKING:
     from hsplan.regions.regions import ManipulationRegions
 
 
+def _room_figure(problem: Problem) -> tuple[Figure, Axes]:
+    """A top-down figure of the workspace, sized to its aspect ratio."""
+    ws = problem.scene.workspace
+    return plt.subplots(figsize=(8, 8 * (ws.y[1] - ws.y[0]) / (ws.x[1] - ws.x[0]) + 0.6))
+
+
+def _draw_room(ax: Axes, problem: Problem) -> None:
+    """Workspace outline, obstacle footprints, limits and axis labels [m]."""
+    ws = problem.scene.workspace
+    ax.add_patch(
+        Rectangle((ws.x[0], ws.y[0]), ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], fill=False, lw=1.5)
+    )
+    for shape in problem.checker.shapes:
+        ax.add_patch(Polygon(shape.footprint, closed=True, color="0.35", alpha=0.7))
+    ax.set_xlim(ws.x[0] - 0.1, ws.x[1] + 0.1)
+    ax.set_ylim(ws.y[0] - 0.1, ws.y[1] + 0.1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def _save_png(fig: Figure, path: str | Path) -> Path:
+    """Render and write atomically."""
+    buffer = BytesIO()
+    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return write_atomic(path, buffer.getvalue())
+
+
 def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: float = 0.1) -> Path:
     """Write a PNG: room, obstacle footprints, sample density, base trajectory, start, goal.
 
     ``cell`` [m] is the heat map's grid size.
     """
     ws = problem.scene.workspace
-    fig, ax = plt.subplots(figsize=(8, 8 * (ws.y[1] - ws.y[0]) / (ws.x[1] - ws.x[0]) + 0.6))
+    fig, ax = _room_figure(problem)
     xy = result._vertex_xy
     if xy is not None and len(xy):
         bins = [np.arange(ws.x[0], ws.x[1] + cell, cell), np.arange(ws.y[0], ws.y[1] + cell, cell)]
@@ -40,11 +72,7 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
             interpolation="nearest",
         )
         fig.colorbar(image, ax=ax, shrink=0.7, label=f"roadmap vertices per {cell:g} m cell")
-    ax.add_patch(
-        Rectangle((ws.x[0], ws.y[0]), ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], fill=False, lw=1.5)
-    )
-    for shape in problem.checker.shapes:
-        ax.add_patch(Polygon(shape.footprint, closed=True, color="0.35", alpha=0.7))
+    _draw_room(ax, problem)
     if result.path is not None:
         waypoints = np.asarray(result.path.waypoints)
         ax.plot(waypoints[:, 0], waypoints[:, 1], "-", color="tab:blue", lw=2, label="base path")
@@ -61,21 +89,11 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
     ax.plot(*problem.start[:2], "o", color="tab:green", ms=10, label="start")
     ax.plot(*problem.goal[:2], "s", color="tab:red", ms=9, label="goal base")
     ax.plot(*problem.goal_pose[:2, 3], "*", color="tab:orange", ms=14, label="target end effector")
-    ax.set_xlim(ws.x[0] - 0.1, ws.x[1] + 0.1)
-    ax.set_ylim(ws.y[0] - 0.1, ws.y[1] + 0.1)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
     status = result.status.value
     cost = f", cost {result.final_cost:.2f}" if result.final_cost is not None else ""
     ax.set_title(f"{result.scene}: {result.planner}, seed {result.seed}: {status}{cost}")
     ax.legend(loc="upper left", fontsize=8)
-    from io import BytesIO
-
-    buffer = BytesIO()
-    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return write_atomic(path, buffer.getvalue())
+    return _save_png(fig, path)
 
 
 def plot_regions(problem: Problem, regions: ManipulationRegions, path: str | Path) -> Path:
@@ -85,9 +103,8 @@ def plot_regions(problem: Problem, regions: ManipulationRegions, path: str | Pat
 
     from hsplan.regions.regions import NARROW, REACHABLE
 
-    ws = problem.scene.workspace
     grid = regions.grid
-    fig, ax = plt.subplots(figsize=(8, 8 * (ws.y[1] - ws.y[0]) / (ws.x[1] - ws.x[0]) + 0.6))
+    fig, ax = _room_figure(problem)
     reach = ((regions.labels & REACHABLE) > 0).any(axis=2)
     narrow = ((regions.labels & NARROW) > 0).any(axis=2)
     image = np.zeros(reach.shape)
@@ -111,18 +128,12 @@ def plot_regions(problem: Problem, regions: ManipulationRegions, path: str | Pat
         alpha=0.65,
         interpolation="nearest",
     )
-    ax.add_patch(
-        Rectangle((ws.x[0], ws.y[0]), ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], fill=False, lw=1.5)
-    )
-    for shape in problem.checker.shapes:
-        ax.add_patch(Polygon(shape.footprint, closed=True, color="0.35", alpha=0.7))
+    _draw_room(ax, problem)
     for edge in regions.gvg_edges:
         points = regions.gvg_points[edge]
         ax.plot(points[:, 0], points[:, 1], "-", color="black", lw=0.8)
     ax.plot(*regions.target[:2, 3], "*", color="tab:orange", ms=15, label="target end effector")
     ax.plot(*problem.start[:2], "o", color="tab:green", ms=9, label="start")
-    from matplotlib.patches import Patch
-
     handles = [
         Patch(color="tab:blue", alpha=0.65, label="reachability cells"),
         Patch(color="tab:red", alpha=0.65, label="narrow-passage cells"),
@@ -130,19 +141,9 @@ def plot_regions(problem: Problem, regions: ManipulationRegions, path: str | Pat
         *ax.get_legend_handles_labels()[0],
     ]
     ax.legend(handles=handles, loc="upper left", fontsize=8)
-    ax.set_xlim(ws.x[0] - 0.1, ws.x[1] + 0.1)
-    ax.set_ylim(ws.y[0] - 0.1, ws.y[1] + 0.1)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
     counts = regions.summary()
     ax.set_title(
         f"{regions.scene}: R_m {counts['manipulation_cells']} of {counts['cells']} cells "
         f"({counts['reachability_cells']} reachability, {counts['narrow_passage_cells']} narrow passage)"
     )
-    from io import BytesIO
-
-    buffer = BytesIO()
-    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return write_atomic(path, buffer.getvalue())
+    return _save_png(fig, path)
