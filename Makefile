@@ -33,6 +33,7 @@ test: lint typecheck pytest
 bench: $(STAMP)
 	$(BIN)/python benchmarks/collision.py
 	$(BIN)/python benchmarks/engine.py
+	$(BIN)/python benchmarks/nn.py
 	$(BIN)/python benchmarks/regions.py
 
 clean:

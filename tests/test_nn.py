@@ -9,14 +9,22 @@ from hsplan.planning.nn import NearestNeighbors
 from hsplan.robot.metric import distance
 
 
+def _k_best(
+    points: np.ndarray, q: np.ndarray, k: int, weights: np.ndarray, wraps: np.ndarray
+) -> np.ndarray:
+    """The k smallest distances from q, by brute force."""
+    return np.sort(distance(points, q, weights, wraps))[:k]
+
+
+@pytest.mark.parametrize("leafsize", [4, 96])
 @pytest.mark.parametrize("buffer", [8, 64, 100000])
-def test_matches_brute_force(buffer: int) -> None:
+def test_matches_brute_force(buffer: int, leafsize: int) -> None:
     rng = np.random.default_rng(0)
     weights = np.array([1.0, 1.0, 0.97, 1.0, 0.9, 0.5, 0.18])
     wraps = np.array([False, False, True, False, False, True, True])
     lower = np.array([-2.5, -2, -np.pi, -2.3, -0.5, -np.pi, -np.pi])
     upper = -lower
-    nn = NearestNeighbors(weights, wraps, buffer=buffer)
+    nn = NearestNeighbors(weights, wraps, buffer=buffer, leafsize=leafsize)
     points = np.empty((0, 7))
     for _ in range(12):
         batch = rng.uniform(lower, upper, (37, 7))
@@ -28,10 +36,46 @@ def test_matches_brute_force(buffer: int) -> None:
         idx, dist = nn.k_nearest(queries, 15)
         for q, row_i, row_d in zip(queries, idx, dist, strict=True):
             exact = distance(points, q, weights, wraps)
-            order = np.lexsort((np.arange(len(points)), exact))[: len(row_i)]
             assert np.allclose(row_d, exact[row_i]), "reported distances are not the metric's"
-            assert np.allclose(np.sort(exact[order]), row_d), f"buffer {buffer}: not the k nearest"
+            best = _k_best(points, q, len(row_i), weights, wraps)
+            assert np.allclose(best, row_d), f"buffer {buffer}: not the k nearest"
     assert len(nn) == len(points)
+
+
+@pytest.mark.parametrize("leafsize", [1, 3, 96])
+def test_ties_and_degenerate_points(leafsize: int) -> None:
+    """Duplicates (exact ties go to the smaller index) and shared coordinates (empty cuts)."""
+    rng = np.random.default_rng(1)
+    weights = np.array([1.0, 0.5, 0.2])
+    wraps = np.array([False, True, True])
+    spread = rng.uniform([-1, -np.pi, -np.pi], [1, np.pi, np.pi], (40, 3))
+    duplicates = np.repeat(spread[:5], 6, axis=0)
+    shared = spread[5:25].copy()
+    shared[:, 0] = 0.25  # one axis with a single value: the cut must slide
+    points = np.vstack([spread, duplicates, shared, np.zeros((7, 3))])
+    points = points[rng.permutation(len(points))]
+    nn = NearestNeighbors(weights, wraps, buffer=50, leafsize=leafsize)
+    nn.add(points)
+    assert nn.rebuilds == 1 and len(nn) == len(points)
+    queries = np.vstack([points[:20], rng.uniform(-np.pi, np.pi, (20, 3))])
+    idx, dist = nn.k_nearest(queries, 12)
+    for q, row_i, row_d in zip(queries, idx, dist, strict=True):
+        assert np.allclose(row_d, _k_best(points, q, 12, weights, wraps)), (
+            f"leafsize {leafsize}: not the k nearest"
+        )
+        assert np.allclose(row_d, distance(points[row_i], q, weights, wraps))
+        assert np.all(np.diff(row_d) >= 0), "rows are sorted by distance"
+        exact_ties = row_d == row_d[:, None]
+        for a, b in zip(*np.nonzero(np.triu(exact_ties, 1)), strict=True):
+            assert row_i[a] < row_i[b], "ties are broken by the smaller index"
+
+
+def test_all_points_coincide() -> None:
+    nn = NearestNeighbors(np.ones(2), np.array([False, True]), buffer=4, leafsize=2)
+    nn.add(np.full((30, 2), 0.5))
+    idx, dist = nn.k_nearest(np.array([[0.5, 0.5], [1.5, 0.5]]), 5)
+    assert idx.tolist() == [[0, 1, 2, 3, 4]] * 2
+    assert np.allclose(dist, [[0.0] * 5, [1.0] * 5])
 
 
 def test_fewer_points_than_k() -> None:

@@ -1,80 +1,85 @@
 """Nearest neighbours under the weighted, wrapped metric of Eq. 3.
 
 Coordinates are scaled by the metric weights, so that Eq. 3 becomes the Euclidean distance;
-wrapping entries (theta, continuous joints) become periodic axes of a k-d tree (scipy's
-toroidal ``boxsize``), so that the short way round is what the tree measures. Insertion is
-incremental: new points sit in a buffer searched by brute force and merged into a rebuilt
-tree once the buffer holds ``buffer`` points.
+wrapping entries (theta, continuous joints) become periodic axes of a k-d tree, so that the
+short way round is what the tree measures. The tree is the compiled kernel in
+``hsplan.planning.kdtree``. Insertion is incremental: new points sit in a tail that each
+query scans by brute force, and are merged into a rebuilt tree (a few ms at 20,000 points)
+once the tail holds ``buffer`` points.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from hsplan.planning import kdtree
 from hsplan.planning.arrays import GrowingArray
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the k-d tree kernels, once per process.
+
+    Planners call this before their clock starts, so that a budget measures planning only.
+    """
+    global _warm
+    if not _warm:
+        nn = NearestNeighbors(np.ones(2), np.array([False, True]), buffer=2)
+        nn.add(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 3.0]]))
+        nn.k_nearest(np.zeros((1, 2)), 2)
+        _warm = True
 
 
 class NearestNeighbors:
     """Exact k-nearest-neighbour queries over a growing set of configurations."""
 
-    def __init__(self, weights: np.ndarray, wraps: np.ndarray, *, buffer: int = 512) -> None:
+    def __init__(
+        self, weights: np.ndarray, wraps: np.ndarray, *, buffer: int = 256, leafsize: int = 96
+    ) -> None:
         self.weights = np.asarray(weights, dtype=float)
         self.wraps = np.asarray(wraps, dtype=bool)
         self.period = np.where(self.wraps, 2.0 * np.pi * self.weights, 0.0)
+        # The kernel's convention: an infinite period is no period.
+        self._kernel_period = np.where(self.wraps, self.period, np.inf)
         self.buffer = buffer
+        self.leafsize = leafsize
         self._store = GrowingArray(len(weights))
-        self._tree: cKDTree | None = None
+        self._tree: tuple[np.ndarray, ...] = _empty_tree(len(weights))
         self._tree_size = 0
         self.rebuilds = 0
 
     def __len__(self) -> int:
         return len(self._store)
 
-    @property
-    def _points(self) -> np.ndarray:
-        return self._store.view()
-
     def embed(self, qs: np.ndarray) -> np.ndarray:
         """Scaled coordinates; periodic axes mapped into [0, period)."""
-        y = np.atleast_2d(qs) * self.weights
+        y = np.atleast_2d(np.asarray(qs, dtype=float)) * self.weights
         return np.where(self.wraps, np.mod(y, np.where(self.wraps, self.period, 1.0)), y)
 
     def add(self, qs: np.ndarray) -> None:
         """Append configurations (N, dof); their indices follow the existing ones."""
         self._store.extend(self.embed(qs))
-        # Rebuilding costs O(n log n) but keeps brute force over the buffer cheap.
-        if len(self._points) - self._tree_size >= self.buffer:
-            self._tree = cKDTree(
-                self._points, boxsize=self.period, balanced_tree=False, leafsize=40
-            )
-            self._tree_size = len(self._points)
+        if len(self._store) - self._tree_size >= self.buffer:
+            self._tree = kdtree.build(self._store.view(), self.leafsize)
+            self._tree_size = len(self._store)
             self.rebuilds += 1
-
-    def _buffer_distances(self, y: np.ndarray) -> np.ndarray:
-        delta = np.abs(self._points[self._tree_size :][None, :, :] - y[:, None, :])
-        delta = np.where(self.wraps, np.minimum(delta, self.period - delta), delta)
-        return np.sqrt((delta * delta).sum(axis=-1))
 
     def k_nearest(self, qs: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Indices and distances (N, k') of the k nearest stored points to each query.
 
         Rows are sorted by distance, ties by index; k' = min(k, stored points).
         """
-        y = self.embed(qs)
-        k = min(k, len(self._points))
+        y = np.ascontiguousarray(self.embed(qs))
+        k = min(k, len(self._store))
         if k <= 0:
             return np.empty((len(y), 0), dtype=int), np.empty((len(y), 0))
-        parts_i, parts_d = [], []
-        if self._tree is not None:
-            d, i = self._tree.query(y, k=min(k, self._tree_size), workers=-1)
-            parts_i.append(np.asarray(i).reshape(len(y), -1))
-            parts_d.append(np.asarray(d).reshape(len(y), -1))
-        if len(self._points) > self._tree_size:
-            d = self._buffer_distances(y)
-            parts_i.append(np.broadcast_to(np.arange(self._tree_size, len(self._points)), d.shape))
-            parts_d.append(d)
-        idx = np.concatenate(parts_i, axis=1)
-        dist = np.concatenate(parts_d, axis=1)
-        order = np.lexsort((idx, dist), axis=1)[:, :k]
-        return np.take_along_axis(idx, order, axis=1), np.take_along_axis(dist, order, axis=1)
+        tail = self._store.view()[self._tree_size :]
+        return kdtree.query(self._tree, self._tree_size, tail, self._kernel_period, y, k)
+
+
+def _empty_tree(dim: int) -> tuple[np.ndarray, ...]:
+    """Node arrays of a tree over no points (every point is then in the tail)."""
+    index = np.zeros(0, dtype=np.int64)
+    box = np.zeros((0, dim))
+    return np.zeros((dim, 0)), index, index, index, index, index, index, box, box
