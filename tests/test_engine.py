@@ -6,8 +6,10 @@ import itertools
 
 import numpy as np
 import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, dijkstra
 
-from hsplan.planning.graph import DisjointSets, Roadmap
+from hsplan.planning.graph import Components, Roadmap
 from hsplan.planning.lazyprm import LazyPRMStar
 from hsplan.planning.parts import KNearestConnector, SingleGoal, UniformSampler, k_for
 from hsplan.planning.result import Budget
@@ -116,24 +118,79 @@ def test_same_seed_same_result() -> None:
     assert runs[0].cost == runs[1].cost
 
 
-def test_roadmap_and_sets() -> None:
+def test_roadmap_search_and_removal() -> None:
     graph = Roadmap()
-    for _ in range(4):
-        graph.add_vertex()
-    assert graph.add_edge(0, 1, 1.0) and graph.add_edge(1, 2, 1.0) and graph.add_edge(0, 2, 5.0)
-    assert not graph.add_edge(1, 0, 1.0) and not graph.add_edge(3, 3, 0.0)
-    h = [0.0] * 4
-    assert graph.shortest_path(0, {2}, h) == ([0, 1, 2], 2.0)
-    graph.remove_edge(1, 2)
-    assert graph.shortest_path(0, {2}, h) == ([0, 2], 5.0)
-    assert graph.shortest_path(0, {2}, h, bound=4.0) is None
-    assert graph.shortest_path(0, {3}, h) is None
-    sets = DisjointSets()
-    for _ in range(4):
-        sets.add()
-    sets.union(0, 1)
-    sets.union(2, 1)
-    assert sets.find(2) == sets.find(0) != sets.find(3)
+    graph.add_vertices(4)
+    ids = graph.connect(np.array([1, 2, 2]), np.array([0, 0, 1]), np.array([1.0, 5, 1]))
+    assert graph.edge_count == 3 and ids.tolist() == [0, 1, 2]
+    assert graph.neighbours(0) == {1: 1.0, 2: 5.0} and graph.neighbours(2) == {0: 5.0, 1: 1.0}
+    assert graph.endpoints(2) == (1, 2)
+    h = np.zeros(4)
+    goal = np.array([False, False, True, False])
+    assert graph.shortest_path(0, goal, h) == ([0, 1, 2], [0, 2], 2.0)
+    graph.remove_edge(2)
+    assert graph.edge_count == 2 and graph.neighbours(1) == {0: 1.0}
+    assert graph.shortest_path(0, goal, h) == ([0, 2], [1], 5.0)
+    assert graph.shortest_path(0, goal, h, bound=4.0) is None
+    assert graph.shortest_path(0, np.array([False, False, False, True]), h) is None
+    assert graph.shortest_path(2, np.array([False, False, True, False]), h) == ([2], [], 0.0)
+
+
+def test_astar_matches_dijkstra_on_random_graphs() -> None:
+    """A* under a consistent heuristic finds scipy's shortest-path cost, around dead edges."""
+    rng = np.random.default_rng(5)
+    for trial in range(5):
+        n = 200
+        points = rng.uniform(0, 1, (n, 2))
+        graph = Roadmap()
+        graph.add_vertices(n)
+        high, low = [], []
+        for v in range(1, n):
+            near = np.argsort(np.linalg.norm(points[:v] - points[v], axis=1))[:6]
+            high += [v] * len(near)
+            low += near.tolist()
+        high_a, low_a = np.array(high), np.array(low)
+        costs = np.linalg.norm(points[high_a] - points[low_a], axis=1)
+        ids = graph.connect(high_a, low_a, costs)
+        dead = rng.random(len(ids)) < 0.2
+        for e in ids[dead]:
+            graph.remove_edge(int(e))
+        target = int(np.argmax(np.linalg.norm(points - points[0], axis=1)))
+        live = ~dead
+        matrix = coo_matrix((costs[live], (high_a[live], low_a[live])), shape=(n, n))
+        expected = dijkstra(matrix, directed=False, indices=0)[target]
+        goals = np.zeros(n, dtype=bool)
+        goals[target] = True
+        found = graph.shortest_path(0, goals, np.linalg.norm(points - points[target], axis=1))
+        if not np.isfinite(expected):
+            assert found is None, f"trial {trial}: a path where there is none"
+            continue
+        assert found is not None, f"trial {trial}: no path found"
+        vertices, edges, cost = found
+        assert np.isclose(cost, expected), f"trial {trial}: {cost} != {expected}"
+        assert vertices[0] == 0 and vertices[-1] == target
+        assert [graph.endpoints(e) for e in edges] == [
+            (min(a, b), max(a, b)) for a, b in itertools.pairwise(vertices)
+        ]
+
+
+def test_components_match_connected_components() -> None:
+    """Batched merging gives the components of all edges so far, labelled by their minimum."""
+    rng = np.random.default_rng(3)
+    sets = Components()
+    us_all, vs_all = np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+    for _ in range(30):
+        sets.add(int(rng.integers(1, 60)))
+        n = len(sets)
+        us, vs = rng.integers(0, n, 25), rng.integers(0, n, 25)
+        sets.union_edges(us, vs)
+        us_all, vs_all = np.concatenate([us_all, us]), np.concatenate([vs_all, vs])
+        graph = coo_matrix((np.ones(len(us_all)), (us_all, vs_all)), shape=(n, n))
+        _, component = connected_components(graph, directed=False)
+        smallest = np.full(n, n)
+        np.minimum.at(smallest, component, np.arange(n))
+        assert np.array_equal(sets.labels, smallest[component])
+    assert sets.find(0) == 0
 
 
 def test_k_grows_logarithmically() -> None:

@@ -2,97 +2,281 @@
 
 from __future__ import annotations
 
-import heapq
-from collections.abc import Sequence
-
 import numpy as np
+from numba import njit
 
 
 class Roadmap:
-    """An undirected graph whose edges are assumed free until checked (LazyPRM)."""
+    """An undirected graph whose edges are assumed free until checked (LazyPRM).
+
+    Stored as a forward star in flat arrays, so that growing it and searching it are compiled
+    loops: edge ``e`` has half-edges ``2e`` (from its higher to its lower vertex) and ``2e + 1``
+    (back); ``head[v]`` is v's latest half-edge and ``following[h]`` the one added before it.
+    A removed edge stays in the arrays, marked dead.
+    """
 
     def __init__(self) -> None:
-        self.adjacency: list[dict[int, float]] = []
-        self.checked: set[tuple[int, int]] = set()  #: edges known valid
-        self.edge_count = 0
+        self._head = np.zeros(0, dtype=np.int64)
+        self._to = np.zeros(0, dtype=np.int64)
+        self._following = np.zeros(0, dtype=np.int64)
+        self._cost = np.zeros(0)
+        self._alive = np.zeros(0, dtype=bool)
+        self._checked = np.zeros(0, dtype=bool)  #: known valid
+        self._edges = 0  #: edges ever added (dead ones included)
+        self.edge_count = 0  #: live edges
 
-    def add_vertex(self) -> int:
-        self.adjacency.append({})
-        return len(self.adjacency) - 1
+    def __len__(self) -> int:
+        return len(self._head)
 
-    def add_edge(self, u: int, v: int, cost: float) -> bool:
-        """Add an unchecked edge; False if it exists already or is a self-loop."""
-        if u == v or v in self.adjacency[u]:
-            return False
-        self.adjacency[u][v] = cost
-        self.adjacency[v][u] = cost
-        self.edge_count += 1
-        return True
+    def add_vertices(self, count: int) -> None:
+        self._head = np.concatenate([self._head, np.full(count, -1, dtype=np.int64)])
 
-    def remove_edge(self, u: int, v: int) -> None:
-        if self.adjacency[u].pop(v, None) is not None:
-            del self.adjacency[v][u]
+    def connect(self, high: np.ndarray, low: np.ndarray, costs: np.ndarray) -> np.ndarray:
+        """Add unchecked edges (high[i], low[i]) with their costs; returns their edge ids.
+
+        Each pair must be new to the graph and appear once (LazyPRM* adds edges from vertices
+        that have just been added).
+        """
+        count = len(high)
+        needed = self._edges + count
+        if needed > len(self._cost):
+            capacity = max(needed, 2 * len(self._cost), 1024)
+            self._to = _grown(self._to, 2 * capacity)
+            self._following = _grown(self._following, 2 * capacity)
+            self._cost = _grown(self._cost, capacity)
+            self._alive = _grown(self._alive, capacity)
+            self._checked = _grown(self._checked, capacity)
+        ids = np.arange(self._edges, needed)
+        self._cost[ids] = costs
+        self._alive[ids] = True
+        self._checked[ids] = False
+        _link(self._head, self._to, self._following, self._edges, high, low)
+        self._edges = needed
+        self.edge_count += count
+        return ids
+
+    def endpoints(self, edge: int) -> tuple[int, int]:
+        """The edge's lower and higher vertex."""
+        return int(self._to[2 * edge]), int(self._to[2 * edge + 1])
+
+    def remove_edge(self, edge: int) -> None:
+        if self._alive[edge]:
+            self._alive[edge] = False
             self.edge_count -= 1
 
-    def is_checked(self, u: int, v: int) -> bool:
-        return (min(u, v), max(u, v)) in self.checked
+    def is_checked(self, edge: int) -> bool:
+        return bool(self._checked[edge])
 
-    def mark_valid(self, u: int, v: int) -> None:
-        self.checked.add((min(u, v), max(u, v)))
+    def mark_valid(self, edge: int) -> None:
+        self._checked[edge] = True
+
+    def neighbours(self, v: int) -> dict[int, float]:
+        """Live neighbours of v and the costs of their edges."""
+        out = {}
+        h = int(self._head[v])
+        while h != -1:
+            if self._alive[h // 2]:
+                out[int(self._to[h])] = float(self._cost[h // 2])
+            h = int(self._following[h])
+        return out
 
     def shortest_path(
-        self, start: int, goals: set[int], heuristic: Sequence[float], bound: float = np.inf
-    ) -> tuple[list[int], float] | None:
-        """A* from ``start`` to the nearest of ``goals``; None if none is reachable below bound.
+        self, start: int, goals: np.ndarray, heuristic: np.ndarray, bound: float = np.inf
+    ) -> tuple[list[int], list[int], float] | None:
+        """A* from ``start`` to the nearest goal over live edges: (vertices, edges, cost).
 
-        ``heuristic[v]`` must not overestimate the cost from v to the nearest goal; paths
-        costing ``bound`` or more are pruned (the caller's best solution so far).
+        ``goals`` is a boolean mask over vertices; ``heuristic[v]`` must not overestimate the
+        cost from v to the nearest goal; paths costing ``bound`` or more are pruned (the
+        caller's best solution so far). None if no goal is reachable below ``bound``.
         """
-        h = heuristic
-        g: dict[int, float] = {start: 0.0}
-        parent: dict[int, int] = {start: -1}
-        heap = [(h[start], 0.0, start)]
-        closed: set[int] = set()
-        adjacency = self.adjacency
-        while heap:
-            f, cost, u = heapq.heappop(heap)
-            if u in closed:
-                continue
-            if f >= bound:
-                return None
-            if u in goals:
-                path = [u]
-                while parent[path[-1]] != -1:
-                    path.append(parent[path[-1]])
-                return path[::-1], cost
-            closed.add(u)
-            for v, w in adjacency[u].items():
-                new = cost + w
-                if new < g.get(v, np.inf) and v not in closed:
+        vertices, edges, cost = _astar(
+            self._head,
+            self._to,
+            self._following,
+            self._cost,
+            self._alive,
+            np.asarray(heuristic, dtype=float),
+            np.asarray(goals, dtype=bool),
+            start,
+            bound,
+        )
+        if len(vertices) == 0:
+            return None
+        return vertices.tolist(), edges.tolist(), float(cost)
+
+
+def _grown(array: np.ndarray, size: int) -> np.ndarray:
+    out = np.zeros(size, dtype=array.dtype)
+    out[: len(array)] = array
+    return out
+
+
+@njit(cache=True)
+def _link(
+    head: np.ndarray,
+    to: np.ndarray,
+    following: np.ndarray,
+    first: int,
+    high: np.ndarray,
+    low: np.ndarray,
+) -> None:
+    for i in range(len(high)):
+        down, up = 2 * (first + i), 2 * (first + i) + 1
+        to[down], following[down], head[high[i]] = low[i], head[high[i]], down
+        to[up], following[up], head[low[i]] = high[i], head[low[i]], up
+
+
+@njit(cache=True)
+def _astar(
+    head: np.ndarray,
+    to: np.ndarray,
+    following: np.ndarray,
+    cost: np.ndarray,
+    alive: np.ndarray,
+    heuristic: np.ndarray,
+    goals: np.ndarray,
+    start: int,
+    bound: float,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """A* with an indexed binary heap (decrease-key), keyed by (f, vertex)."""
+    n = len(head)
+    g = np.full(n, np.inf)
+    via = np.full(n, -1, np.int64)  # the half-edge a vertex was reached by
+    closed = np.zeros(n, np.bool_)
+    heap = np.empty(n, np.int64)
+    key = np.empty(n)
+    where = np.full(n, -1, np.int64)  # position in the heap, -1 if not in it
+    g[start] = 0.0
+    key[start] = heuristic[start]
+    heap[0], where[start], size = start, 0, 1
+    while size > 0:
+        u = heap[0]
+        size -= 1
+        where[u] = -1
+        if size > 0:
+            heap[0] = heap[size]
+            where[heap[0]] = 0
+            _sift_down(heap, key, where, 0, size)
+        if key[u] >= bound:
+            break
+        if goals[u]:
+            count = 1
+            v = u
+            while via[v] != -1:
+                v = to[via[v] ^ 1]
+                count += 1
+            vertices = np.empty(count, np.int64)
+            edges = np.empty(count - 1, np.int64)
+            v = u
+            for i in range(count - 1, 0, -1):
+                vertices[i] = v
+                edges[i - 1] = via[v] // 2
+                v = to[via[v] ^ 1]
+            vertices[0] = v
+            return vertices, edges, g[u]
+        closed[u] = True
+        h = head[u]
+        while h != -1:
+            v = to[h]
+            if alive[h // 2] and not closed[v]:
+                new = g[u] + cost[h // 2]
+                if new < g[v]:
                     g[v] = new
-                    parent[v] = u
-                    heapq.heappush(heap, (new + h[v], new, v))
-        return None
+                    via[v] = h
+                    key[v] = new + heuristic[v]
+                    if where[v] == -1:
+                        heap[size], where[v] = v, size
+                        size += 1
+                    _sift_up(heap, key, where, where[v])
+            h = following[h]
+    return np.empty(0, np.int64), np.empty(0, np.int64), np.inf
 
 
-class DisjointSets:
-    """Union-find over vertex indices. Edge removals are not undone: connectivity it reports
-    is optimistic, which is what a lazy planner wants before it searches."""
+@njit(cache=True)
+def _before(key: np.ndarray, a: int, b: int) -> bool:
+    return key[a] < key[b] or (key[a] == key[b] and a < b)
+
+
+@njit(cache=True)
+def _sift_up(heap: np.ndarray, key: np.ndarray, where: np.ndarray, pos: int) -> None:
+    v = heap[pos]
+    while pos > 0:
+        parent = (pos - 1) // 2
+        if not _before(key, v, heap[parent]):
+            break
+        heap[pos] = heap[parent]
+        where[heap[pos]] = pos
+        pos = parent
+    heap[pos], where[v] = v, pos
+
+
+@njit(cache=True)
+def _sift_down(heap: np.ndarray, key: np.ndarray, where: np.ndarray, pos: int, size: int) -> None:
+    v = heap[pos]
+    while True:
+        child = 2 * pos + 1
+        if child >= size:
+            break
+        if child + 1 < size and _before(key, heap[child + 1], heap[child]):
+            child += 1
+        if not _before(key, heap[child], v):
+            break
+        heap[pos] = heap[child]
+        where[heap[pos]] = pos
+        pos = child
+    heap[pos], where[v] = v, pos
+
+
+class Components:
+    """Connected components of a growing graph (union-find, compiled).
+
+    A component is named by its smallest vertex. Edge removals are not undone: the
+    connectivity it reports is optimistic, which is what a lazy planner wants before it
+    searches.
+    """
 
     def __init__(self) -> None:
-        self.parent: list[int] = []
+        self._parent = np.zeros(1024, dtype=np.int64)
+        self._size = 0
 
-    def add(self) -> None:
-        self.parent.append(len(self.parent))
+    def __len__(self) -> int:
+        return self._size
+
+    def add(self, count: int = 1) -> None:
+        """Append ``count`` isolated vertices."""
+        needed = self._size + count
+        if needed > len(self._parent):
+            grown = np.zeros(max(needed, 2 * len(self._parent)), dtype=np.int64)
+            grown[: self._size] = self._parent[: self._size]
+            self._parent = grown
+        self._parent[self._size : needed] = np.arange(self._size, needed)
+        self._size = needed
 
     def find(self, v: int) -> int:
-        parent = self.parent
-        while parent[v] != v:
-            parent[v] = parent[parent[v]]
-            v = parent[v]
-        return v
+        """The smallest vertex of v's component."""
+        return int(_find(self._parent, v))
 
-    def union(self, u: int, v: int) -> None:
-        ru, rv = self.find(u), self.find(v)
-        if ru != rv:
-            self.parent[max(ru, rv)] = min(ru, rv)
+    def union_edges(self, us: np.ndarray, vs: np.ndarray) -> None:
+        """Merge the components that the edges (us[i], vs[i]) join."""
+        _union_edges(self._parent, np.asarray(us, dtype=np.int64), np.asarray(vs, dtype=np.int64))
+
+    @property
+    def labels(self) -> np.ndarray:
+        """Every vertex's component, as its smallest vertex (n,)."""
+        return np.array([self.find(v) for v in range(self._size)], dtype=np.int64)
+
+
+@njit(cache=True)
+def _find(parent: np.ndarray, v: int) -> int:
+    while parent[v] != v:  # path halving
+        parent[v] = parent[parent[v]]
+        v = parent[v]
+    return v
+
+
+@njit(cache=True)
+def _union_edges(parent: np.ndarray, us: np.ndarray, vs: np.ndarray) -> None:
+    for e in range(len(us)):
+        ru, rv = _find(parent, us[e]), _find(parent, vs[e])
+        if ru != rv:  # the larger root joins the smaller, so a root is its smallest vertex
+            parent[max(ru, rv)] = min(ru, rv)

@@ -19,7 +19,7 @@ from typing import Protocol
 import numpy as np
 
 from hsplan.planning.arrays import GrowingArray
-from hsplan.planning.graph import DisjointSets, Roadmap
+from hsplan.planning.graph import Components, Roadmap
 from hsplan.planning.parts import Connector, GoalSource, Sampler
 from hsplan.planning.result import Budget, CostPoint, Counters
 from hsplan.robot.metric import distance, edge_points
@@ -77,7 +77,7 @@ class LazyPRMStar:
         self.resolution = resolution
         self.batch = batch
         self.roadmap = Roadmap()
-        self.sets = DisjointSets()
+        self.sets = Components()
         self._states = GrowingArray(len(start))
         self.goal_ids: list[int] = []
         self.counters = Counters()
@@ -96,21 +96,21 @@ class LazyPRMStar:
         self.counters.time_nearest += perf_counter() - start
         self._states.extend(states)
         ids = list(range(first, first + len(states)))
-        for _ in ids:
-            self.roadmap.add_vertex()
-            self.sets.add()
-        # All candidate edges of the batch at once: costs in one vectorised call.
+        self.roadmap.add_vertices(len(ids))
+        self.sets.add(len(ids))
+        # All candidate edges of the batch at once, each once: (v, u) and (u, v) both appear
+        # when two new vertices find each other.
         vs = np.concatenate(
             [np.full(len(near), v) for v, near in zip(ids, neighbours, strict=True)]
         )
         us = np.concatenate(neighbours).astype(int) if neighbours else np.zeros(0, dtype=int)
         keep = vs != us
-        vs, us = vs[keep], us[keep]
-        costs = distance(self.states[vs], self.states[us], self.weights, self.wraps)
-        add_edge, union = self.roadmap.add_edge, self.sets.union
-        for v, u, cost in zip(vs.tolist(), us.tolist(), costs.tolist(), strict=True):
-            if add_edge(v, u, cost):
-                union(v, u)
+        n = len(self.states)
+        pairs = np.unique(np.maximum(vs[keep], us[keep]) * n + np.minimum(vs[keep], us[keep]))
+        high, low = pairs // n, pairs % n
+        costs = distance(self.states[high], self.states[low], self.weights, self.wraps)
+        self.roadmap.connect(high, low, costs)
+        self.sets.union_edges(high, low)
         self.counters.vertices = len(self.states)
         self.counters.edges = self.roadmap.edge_count
         return ids
@@ -150,40 +150,42 @@ class LazyPRMStar:
 
     def _search(self, best: float) -> tuple[list[int], float] | None:
         """The best valid path costing less than ``best``, checking its edges lazily."""
-        goals = set(self.goal_ids)
         root = self.sets.find(0)
-        if not any(self.sets.find(g) == root for g in goals):
+        if not any(self.sets.find(g) == root for g in self.goal_ids):
             return None
+        goals = np.zeros(len(self.states), dtype=bool)
+        goals[self.goal_ids] = True
         goal_states = self.states[self.goal_ids]
         heuristic = np.min(
             [distance(self.states, g, self.weights, self.wraps) for g in goal_states], axis=0
-        ).tolist()
+        )
+        roadmap = self.roadmap
         while True:
             start = perf_counter()
-            found = self.roadmap.shortest_path(0, goals, heuristic, best)
+            found = roadmap.shortest_path(0, goals, heuristic, best)
             self.counters.time_search += perf_counter() - start
             self.counters.searches += 1
             if found is None:
                 return None
-            path, cost = found
-            edges = list(itertools.pairwise(path))
-            unknown = [e for e in edges if not self.roadmap.is_checked(*e)]
-            valid = self._edges_valid(unknown, self.resolution)
-            for (u, v), ok in zip(unknown, valid, strict=True):
+            path, edges, cost = found
+            unknown = [e for e in edges if not roadmap.is_checked(e)]
+            valid = self._edges_valid([roadmap.endpoints(e) for e in unknown], self.resolution)
+            for e, ok in zip(unknown, valid, strict=True):
                 if ok:
-                    self.roadmap.mark_valid(u, v)
+                    roadmap.mark_valid(e)
                 else:
-                    self.roadmap.remove_edge(u, v)
+                    roadmap.remove_edge(e)
                     self.counters.invalid_edges += 1
             if not all(valid):
                 continue
             # Accept only what a four times finer check confirms.
-            fine = self._edges_valid(edges, self.resolution / VERIFY_FACTOR)
+            pairs = list(itertools.pairwise(path))
+            fine = self._edges_valid(pairs, self.resolution / VERIFY_FACTOR)
             if all(fine):
                 return path, cost
-            for (u, v), ok in zip(edges, fine, strict=True):
+            for e, ok in zip(edges, fine, strict=True):
                 if not ok:
-                    self.roadmap.remove_edge(u, v)
+                    roadmap.remove_edge(e)
                     self.counters.invalid_edges += 1
 
     # --- the loop -----------------------------------------------------------------------
