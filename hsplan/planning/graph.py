@@ -2,8 +2,26 @@
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 from numba import njit
+
+
+@cache
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the roadmap's kernels, once per process.
+
+    The engine calls this before its clock starts, so that a budget measures planning only.
+    """
+    graph = Roadmap()
+    graph.add_vertices(3)
+    graph.connect(np.array([1, 2]), np.array([0, 1]), np.array([1.0, 1.0]))
+    graph.shortest_path(0, np.array([False, False, True]), np.zeros(3))
+    sets = Components()
+    sets.add(3)
+    sets.union_edges(np.array([1]), np.array([0]))
+    sets.find(1)
 
 
 class Roadmap:

@@ -18,6 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
+from hsplan.planning import graph, nn
 from hsplan.planning.arrays import GrowingArray
 from hsplan.planning.graph import Components, Roadmap
 from hsplan.planning.parts import Connector, GoalSource, Sampler
@@ -67,6 +68,8 @@ class LazyPRMStar:
         resolution: float = 0.01,
         batch: int = 32,
     ) -> None:
+        graph.warm_up()
+        nn.warm_up()
         self.checker = checker
         self.start = np.asarray(start, dtype=float)
         self.weights = np.asarray(weights, dtype=float)

@@ -10,25 +10,23 @@ once the tail holds ``buffer`` points.
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 from hsplan.planning import kdtree
 from hsplan.planning.arrays import GrowingArray
 
-_warm = False
 
-
+@cache
 def warm_up() -> None:
     """Compile (or load from numba's cache) the k-d tree kernels, once per process.
 
     Planners call this before their clock starts, so that a budget measures planning only.
     """
-    global _warm
-    if not _warm:
-        nn = NearestNeighbors(np.ones(2), np.array([False, True]), buffer=2)
-        nn.add(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 3.0]]))
-        nn.k_nearest(np.zeros((1, 2)), 2)
-        _warm = True
+    nn = NearestNeighbors(np.ones(2), np.array([False, True]), buffer=2)
+    nn.add(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 3.0]]))
+    nn.k_nearest(np.zeros((1, 2)), 2)
 
 
 class NearestNeighbors:
