@@ -18,7 +18,7 @@ from hsplan.problem import load_problem
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def report(title: str, result) -> None:  # type: ignore[no-untyped-def]
+def report(title: str, result, bar: bool = False) -> None:  # type: ignore[no-untyped-def]
     c = result.counters
     parts = {
         "collision": c.time_collision,
@@ -40,11 +40,16 @@ def report(title: str, result) -> None:  # type: ignore[no-untyped-def]
     for name, seconds in [*parts.items(), ("roadmap bookkeeping (other)", other)]:
         print(f"  {name:<30} {seconds:7.2f} s  {100 * seconds / c.time_total:5.1f} %")
     nn_search = c.time_nearest + c.time_search
-    verdict = "below" if nn_search < c.time_collision else "ABOVE"
     print(
-        f"  nearest neighbours + search = {nn_search:.2f} s, {verdict} collision checking "
-        f"({c.time_collision:.2f} s)"
+        f"  nearest neighbours + search = {nn_search:.2f} s, collision checking "
+        f"{c.time_collision:.2f} s"
     )
+    if bar:
+        verdict = "met" if nn_search < c.time_collision else "NOT MET"
+        print(
+            f"  bar (nearest neighbours + search below collision checking at "
+            f"{c.vertices:,} vertices): {verdict}"
+        )
     if result.final_cost is not None:
         print(
             f"  initial solution {result.initial_solution_time:.2f} s, final cost {result.final_cost:.3f}"
@@ -69,6 +74,7 @@ def main() -> None:
     report(
         f"{args.planner} on {problem.name}, {args.samples} samples",
         plan(problem, args.planner, Budget(max_samples=args.samples), args.seed),
+        bar=True,
     )
 
 
