@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hsplan.planning import kdtree
 from hsplan.planning.nn import NearestNeighbors
 from hsplan.robot.metric import distance
 
@@ -68,6 +69,42 @@ def test_ties_and_degenerate_points(leafsize: int) -> None:
         exact_ties = row_d == row_d[:, None]
         for a, b in zip(*np.nonzero(np.triu(exact_ties, 1)), strict=True):
             assert row_i[a] < row_i[b], "ties are broken by the smaller index"
+
+
+def test_results_do_not_depend_on_tree_shape() -> None:
+    """On a lattice (many exact ties) every leaf size and buffer gives the same answer."""
+    rng = np.random.default_rng(2)
+    weights = np.ones(5)
+    wraps = np.array([True, True, False, True, True])
+    points = rng.integers(0, 3, (300, 5)) * (2 * np.pi / 3) - np.pi
+    queries = rng.integers(0, 3, (60, 5)) * (2 * np.pi / 3) - np.pi
+    answers = []
+    for leafsize, buffer in [(1, 7), (3, 50), (100, 100), (8, 100000)]:
+        nn = NearestNeighbors(weights, wraps, buffer=buffer, leafsize=leafsize)
+        for batch in np.array_split(points, 6):
+            nn.add(batch)
+        answers.append(nn.k_nearest(queries, 9)[0])
+    for other in answers[1:]:
+        assert np.array_equal(answers[0], other), "the tree's shape changed an answer"
+
+
+def test_box_bound_rounding_does_not_hide_a_tie() -> None:
+    """Point 0 ties with point 1; a box bound rounded 1 ulp above it must not prune it."""
+    period = np.array([1.0, 1.0, np.inf, 1.0, 1.0])
+    points = np.array([[0, 1, 2, 1, 2], [1, 2, 0, 1, 0], [0, 2, 2, 0, 2]]) / 3.0
+    query = np.array([[2, 0, 1, 1, 1]]) / 3.0
+    for leafsize in (1, 100):
+        tree = kdtree.build(points, leafsize)
+        idx, _ = kdtree.query(tree, 3, np.zeros((0, 5)), period, query, 1)
+        assert idx.tolist() == [[0]], f"leafsize {leafsize}"
+
+
+def test_duplicates_split_between_tree_and_tail() -> None:
+    nn = NearestNeighbors(np.ones(7), np.zeros(7, dtype=bool), buffer=4)
+    p = np.array([[0.07, 2.7, -2.14, 2.69, -1.13, -0.46, 1.97]])
+    nn.add(np.repeat(p, 4, axis=0))  # these four make the tree
+    nn.add(np.repeat(p, 3, axis=0))  # these three stay in the tail
+    assert nn.k_nearest(np.zeros((1, 7)), 4)[0].tolist() == [[0, 1, 2, 3]]
 
 
 def test_all_points_coincide() -> None:

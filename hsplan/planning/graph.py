@@ -103,9 +103,11 @@ class Roadmap:
     ) -> tuple[list[int], list[int], float] | None:
         """A* from ``start`` to the nearest goal over live edges: (vertices, edges, cost).
 
-        ``goals`` is a boolean mask over vertices; ``heuristic[v]`` must not overestimate the
-        cost from v to the nearest goal; paths costing ``bound`` or more are pruned (the
-        caller's best solution so far). None if no goal is reachable below ``bound``.
+        ``goals`` is a boolean mask over vertices. ``heuristic`` must be consistent
+        (``h[u] <= cost(u, v) + h[v]`` on every edge, as the metric distance to the nearest goal
+        is), because closed vertices are never reopened. Paths costing ``bound`` or more are
+        pruned (the caller's best solution so far). None if no goal is reachable below
+        ``bound``.
         """
         vertices, edges, cost = _astar(
             self._head,

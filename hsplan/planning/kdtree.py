@@ -27,6 +27,12 @@ from numba import njit, prange
 #: ``split_dim`` of a leaf, which holds the points ``ordered[:, start:end]``.
 LEAF = -1
 
+#: A node is skipped only when its box is farther than the k-th best by this factor (on
+#: squared distances): a box bound is summed differently from a point's distance and may
+#: round a few ulps above it, and a point at an exact tie with a smaller index must still be
+#: found.
+SLACK = 1.0 + 1e-12
+
 
 @njit(cache=True)
 def _box_gap(q: float, lo: float, hi: float, period: float) -> float:
@@ -47,9 +53,13 @@ def _box_distance2(q: np.ndarray, lo: np.ndarray, hi: np.ndarray, period: np.nda
     return total
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _distance2(q: np.ndarray, p: np.ndarray, period: np.ndarray) -> float:
-    """Squared distance; branch-free so that it vectorises (period inf on plain axes)."""
+    """Squared distance (period inf on plain axes).
+
+    Summed axis by axis in order, exactly as ``_leaf_distances2`` does, so that a point's
+    distance does not depend on whether it sits in the tail or in a leaf.
+    """
     total = 0.0
     for j in range(len(q)):
         d = abs(q[j] - p[j])
@@ -58,11 +68,15 @@ def _distance2(q: np.ndarray, p: np.ndarray, period: np.ndarray) -> float:
     return total
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _leaf_distances2(
     q: np.ndarray, ordered: np.ndarray, period: np.ndarray, s: int, e: int, out: np.ndarray
 ) -> None:
-    """Squared distances from q to the points ``ordered[:, s:e]``, into ``out[: e - s]``."""
+    """Squared distances from q to the points ``ordered[:, s:e]``, into ``out[: e - s]``.
+
+    The inner loop runs over points, so it vectorises without reassociating any sum (no
+    fastmath: the same arithmetic as ``_distance2``, and infinite periods stay exact).
+    """
     out[: e - s] = 0.0
     for j in range(len(q)):
         qj, pj = q[j], period[j]
@@ -229,7 +243,7 @@ def query(
 
     ``tree`` is what ``build`` returned for points ``0 .. n_tree - 1``; ``tail`` holds the
     points ``n_tree, n_tree + 1, ...``, scanned by brute force. Rows are sorted by distance,
-    then index; ``k`` must not exceed the points stored.
+    then index; ``1 <= k <=`` the points stored (``NearestNeighbors`` ensures both).
     """
     ordered, perm, start, end, split_dim, left, right, lower, upper = tree
     m = queries.shape[0]
@@ -258,7 +272,7 @@ def query(
         while top > 0:
             top -= 1
             node = stack[top]
-            if size == k and stack_d[top] > heap_d[0]:
+            if size == k and stack_d[top] > heap_d[0] * SLACK:
                 continue
             if split_dim[node] == LEAF:
                 first = start[node]
@@ -273,7 +287,7 @@ def query(
             db = _box_distance2(q, lower[b], upper[b], period)
             if da > db:
                 a, b, da, db = b, a, db, da
-            worst = heap_d[0] if size == k else np.inf
+            worst = heap_d[0] * SLACK if size == k else np.inf
             if db <= worst:  # the farther child first, so that the nearer is popped next
                 stack[top], stack_d[top] = b, db
                 top += 1
