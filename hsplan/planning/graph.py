@@ -43,9 +43,6 @@ class Roadmap:
         self._edges = 0  #: edges ever added (dead ones included)
         self.edge_count = 0  #: live edges
 
-    def __len__(self) -> int:
-        return len(self._head)
-
     def add_vertices(self, count: int) -> None:
         self._head = np.concatenate([self._head, np.full(count, -1, dtype=np.int64)])
 
@@ -66,8 +63,7 @@ class Roadmap:
             self._checked = _grown(self._checked, capacity)
         ids = np.arange(self._edges, needed)
         self._cost[ids] = costs
-        self._alive[ids] = True
-        self._checked[ids] = False
+        self._alive[ids] = True  # slots past self._edges were never used: unchecked already
         _link(self._head, self._to, self._following, self._edges, high, low)
         self._edges = needed
         self.edge_count += count
@@ -266,9 +262,7 @@ class Components:
         """Append ``count`` isolated vertices."""
         needed = self._size + count
         if needed > len(self._parent):
-            grown = np.zeros(max(needed, 2 * len(self._parent)), dtype=np.int64)
-            grown[: self._size] = self._parent[: self._size]
-            self._parent = grown
+            self._parent = _grown(self._parent, max(needed, 2 * len(self._parent)))
         self._parent[self._size : needed] = np.arange(self._size, needed)
         self._size = needed
 

@@ -184,6 +184,13 @@ def build(points: np.ndarray, leafsize: int) -> tuple[np.ndarray, ...]:
     )
 
 
+def empty(dim: int) -> tuple[np.ndarray, ...]:
+    """The node arrays of a tree over no points, in ``build``'s layout (all points in the tail)."""
+    index = np.zeros(0, dtype=np.int64)
+    box = np.zeros((0, dim))
+    return np.zeros((dim, 0)), index, index, index, index, index, index, box, box
+
+
 @njit(cache=True)
 def _worse(d: float, i: int, d_ref: float, i_ref: int) -> bool:
     return d > d_ref or (d == d_ref and i > i_ref)

@@ -22,7 +22,7 @@ from hsplan.planning.arrays import GrowingArray
 def warm_up() -> None:
     """Compile (or load from numba's cache) the k-d tree kernels, once per process.
 
-    Planners call this before their clock starts, so that a budget measures planning only.
+    The engine calls this before its clock starts, so that a budget measures planning only.
     """
     nn = NearestNeighbors(np.ones(2), np.array([False, True]), buffer=2)
     nn.add(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 3.0]]))
@@ -43,7 +43,7 @@ class NearestNeighbors:
         self.buffer = buffer
         self.leafsize = leafsize
         self._store = GrowingArray(len(weights))
-        self._tree: tuple[np.ndarray, ...] = _empty_tree(len(weights))
+        self._tree: tuple[np.ndarray, ...] = kdtree.empty(len(weights))
         self._tree_size = 0
         self.rebuilds = 0
 
@@ -74,10 +74,3 @@ class NearestNeighbors:
             return np.empty((len(y), 0), dtype=int), np.empty((len(y), 0))
         tail = self._store.view()[self._tree_size :]
         return kdtree.query(self._tree, self._tree_size, tail, self._kernel_period, y, k)
-
-
-def _empty_tree(dim: int) -> tuple[np.ndarray, ...]:
-    """Node arrays of a tree over no points (every point is then in the tail)."""
-    index = np.zeros(0, dtype=np.int64)
-    box = np.zeros((0, dim))
-    return np.zeros((dim, 0)), index, index, index, index, index, index, box, box

@@ -10,7 +10,7 @@ from typing import Protocol
 
 import numpy as np
 
-from hsplan.planning.nn import NearestNeighbors, warm_up
+from hsplan.planning.nn import NearestNeighbors
 from hsplan.robot.metric import wrap_angle
 
 
@@ -71,7 +71,6 @@ class KNearestConnector:
     """The k nearest vertices under the metric, k = ceil(k_rrg log(n + 1))."""
 
     def __init__(self, weights: np.ndarray, wraps: np.ndarray, k_rrg: float) -> None:
-        warm_up()
         self.nn = NearestNeighbors(weights, wraps)
         self.k_rrg = k_rrg
 
