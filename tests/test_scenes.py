@@ -7,7 +7,6 @@ arm under the table (5), a corridor the base passes only after changing the arm'
 
 from __future__ import annotations
 
-from functools import cache
 from itertools import pairwise
 from pathlib import Path
 
@@ -15,13 +14,17 @@ import numpy as np
 import pytest
 import yaml
 
-from hsplan.config.loading import load_robot_config
-from hsplan.config.scene import BoxObstacle, CylinderObstacle, Obstacle, Scene, SphereObstacle
+from hsplan.config.scene import BoxObstacle, CylinderObstacle, Obstacle, Scene
 from hsplan.errors import GoalUnreachableError
-from hsplan.problem import Problem, build_problem, load_problem
-from hsplan.robot.ik import pose_error
+from hsplan.problem import Problem, build_problem
 from hsplan.robot.metric import edge_points
-from hsplan.robot.model import RobotModel
+from tests.scene_checks import (
+    assert_start_and_goal_valid,
+    footprint,
+    hit_obstacles,
+    pr2,
+    scene_problem,
+)
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 NAMES = (
@@ -45,17 +48,6 @@ DETOURS = {
 }
 
 
-@cache
-def _robot() -> RobotModel:
-    config, path = load_robot_config("pr2_right_arm")
-    return RobotModel(config, path)
-
-
-@cache
-def _problem(name: str, seed: int = 0) -> Problem:
-    return load_problem(SCENES / f"{name}.yaml", seed=seed, robot=_robot())
-
-
 def _obstacles(problem: Problem) -> dict[str, Obstacle]:
     return {o.name: o for o in problem.scene.obstacles}
 
@@ -71,68 +63,29 @@ def _route(problem: Problem, waypoints: list[tuple[float, float]], arm: np.ndarr
     )
 
 
-def _hit_obstacles(problem: Problem, qs: np.ndarray, names: set[str]) -> set[str]:
-    """Obstacles among ``names`` that the colliding states of ``qs`` touch."""
-    free = problem.checker.are_free(qs)
-    hits: set[str] = set()
-    for q in qs[~free]:
-        for pair in problem.checker.report(q).pairs:
-            hits |= set(pair) & names
-    return hits
-
-
-def _footprint(obstacle: Obstacle) -> tuple[np.ndarray, np.ndarray]:
-    """World axis-aligned bounds (lower, upper) of a box, cylinder or sphere obstacle."""
-    centre = np.array(obstacle.position, dtype=float)
-    if isinstance(obstacle, SphereObstacle):
-        half = np.full(3, obstacle.radius)
-    elif isinstance(obstacle, BoxObstacle):
-        half = np.abs(obstacle.rotation()) @ (0.5 * np.asarray(obstacle.size))
-    elif isinstance(obstacle, CylinderObstacle):
-        axis = obstacle.rotation()[:, 2]
-        half = np.abs(axis) * 0.5 * obstacle.length + obstacle.radius * np.sqrt(
-            np.clip(1.0 - axis**2, 0.0, 1.0)
-        )
-    else:
-        raise AssertionError(f"obstacle '{obstacle}' is not a box, cylinder or sphere")
-    return centre - half, centre + half
-
-
 # --- every scene -----------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", NAMES)
 def test_scene_loads_with_valid_start_and_goal(name: str, seed: int) -> None:
-    problem = _problem(name, seed)
-    assert problem.name == name, f"{name}: scene name is '{problem.name}'"
-    assert problem.scene.description.strip(), f"{name}: no description"
+    problem = scene_problem(name, seed)
+    assert_start_and_goal_valid(problem, name, seed)
     np.testing.assert_allclose(
         problem.start[:3], START_BASE, err_msg=f"{name}: start base is not (-1.8, -1.0, 0)"
     )
-    assert problem.checker.is_free(problem.start), f"{name}: start collides"
-    assert problem.checker.report(problem.start).free, f"{name}: start collides (exact)"
-
-    goal = problem.goal
-    assert problem.goal_resolution.method == "reachability", f"{name}: goal not resolved by IK"
-    assert problem.in_bounds(goal), f"{name} seed {seed}: goal {goal} out of bounds"
-    position, rotation = pose_error(problem.robot.ee_pose(goal), problem.goal_pose)
-    assert position <= 1e-3, f"{name} seed {seed}: goal misses the target by {position} m"
-    assert rotation <= 1e-2, f"{name} seed {seed}: goal misses the target by {rotation} rad"
-    assert problem.checker.is_free(goal), f"{name} seed {seed}: goal collides"
-    assert problem.checker.report(goal).free, f"{name} seed {seed}: goal collides (exact)"
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_scene_is_the_paper_room(name: str) -> None:
-    scene = _problem(name).scene
+    scene = scene_problem(name).scene
     assert (scene.workspace.x, scene.workspace.y) == ROOM, f"{name}: not the 5 m x 4 m room"
     assert scene.robot == "pr2_right_arm", f"{name}: robot is {scene.robot}"
     for obstacle in scene.obstacles:
         assert isinstance(obstacle, BoxObstacle | CylinderObstacle), (
             f"{name}: obstacle '{obstacle.name}' is neither a box nor a cylinder"
         )
-        lower, upper = _footprint(obstacle)
+        lower, upper = footprint(obstacle)
         inside = (
             ROOM[0][0] - 1e-9 <= lower[0]
             and upper[0] <= ROOM[0][1] + 1e-9
@@ -147,7 +100,7 @@ def test_scene_is_the_paper_room(name: str) -> None:
 def test_obstacle_names_survive_collision_reports(name: str) -> None:
     # The checker's reports strip a trailing "_<digit>" from body names (pinocchio's geometry
     # suffix), so "table_leg_1" would be reported as "table_leg".
-    for obstacle in _problem(name).scene.obstacles:
+    for obstacle in scene_problem(name).scene.obstacles:
         head, _, tail = obstacle.name.rpartition("_")
         assert not (head and tail.isdigit()), f"{name}: obstacle name '{obstacle.name}'"
 
@@ -160,16 +113,16 @@ def _table(scene: Scene) -> list[Obstacle]:
 
 
 def test_table_scenes_share_problem_1_table_and_target() -> None:
-    p1 = _problem("p1_table").scene
+    p1 = scene_problem("p1_table").scene
     assert len(_table(p1)) == 6, "p1_table: expected a table top, four legs and an object"
     for name in ("p2_table_obstacles", "p5_bad_posture", "p6_narrow_passage"):
-        scene = _problem(name).scene
+        scene = scene_problem(name).scene
         assert _table(scene) == _table(p1), f"{name}: table or object differs from p1_table"
         assert scene.goal == p1.goal, f"{name}: target differs from p1_table"
 
 
 def test_p5_is_p2_with_a_different_predefined_posture() -> None:
-    p2, p5 = _problem("p2_table_obstacles").scene, _problem("p5_bad_posture").scene
+    p2, p5 = scene_problem("p2_table_obstacles").scene, scene_problem("p5_bad_posture").scene
     assert p5.obstacles == p2.obstacles, "p5_bad_posture: obstacles differ from p2"
     assert p5.goal == p2.goal and p5.start == p2.start, "p5_bad_posture: start/goal differ"
     assert p2.predefined_posture == "tucked", "p2_table_obstacles: q_pre is not tucked"
@@ -177,7 +130,7 @@ def test_p5_is_p2_with_a_different_predefined_posture() -> None:
 
 
 def test_p4_is_p3_plus_ground_obstacles() -> None:
-    p3, p4 = _problem("p3_shelf").scene, _problem("p4_shelf_obstacles").scene
+    p3, p4 = scene_problem("p3_shelf").scene, scene_problem("p4_shelf_obstacles").scene
     extra = {o.name for o in p4.obstacles} - {o.name for o in p3.obstacles}
     assert extra == GROUND_OBSTACLES, f"p4_shelf_obstacles: extra obstacles {extra}"
     assert [o for o in p4.obstacles if o.name not in extra] == list(p3.obstacles), (
@@ -191,7 +144,7 @@ def test_p4_is_p3_plus_ground_obstacles() -> None:
 
 @pytest.mark.parametrize("name", ["p3_shelf", "p4_shelf_obstacles"])
 def test_shelf_matches_reference_and_target_is_inside(name: str) -> None:
-    problem = _problem(name)
+    problem = scene_problem(name)
     obstacles = _obstacles(problem)
     boards = sorted(
         (o for o in problem.scene.obstacles if o.name.startswith("shelf_board")),
@@ -216,7 +169,7 @@ def test_shelf_matches_reference_and_target_is_inside(name: str) -> None:
     approach = target[:3, 0]
     assert approach @ (0.0, 1.0, 0.0) > 0.99, f"{name}: approach axis {approach} is not +y"
     for seed in SEEDS:
-        goal = _problem(name, seed).goal
+        goal = scene_problem(name, seed).goal
         assert goal[1] < 1.46, f"{name} seed {seed}: goal base {goal[:3]} inside the shelf"
 
 
@@ -227,9 +180,9 @@ def test_p3_reference_orientation_is_blocked_by_the_board_above() -> None:
     data["goal"]["orientation"] = {"quaternion": [0.5, -0.5, 0.5, 0.5]}
     scene = Scene.model_validate(data)
     with pytest.raises(GoalUnreachableError):
-        build_problem(scene, seed=0, robot=_robot())
+        build_problem(scene, seed=0, robot=pr2())
     open_room = scene.model_copy(update={"obstacles": []})
-    problem = build_problem(open_room, seed=0, robot=_robot())
+    problem = build_problem(open_room, seed=0, robot=pr2())
     approach = problem.goal_pose[:3, 0]
     assert approach @ (0.0, 0.0, -1.0) > 0.99, f"p3_shelf: reference approach axis {approach}"
 
@@ -239,15 +192,15 @@ def test_p3_reference_orientation_is_blocked_by_the_board_above() -> None:
 
 @pytest.mark.parametrize("name", ["p2_table_obstacles", "p4_shelf_obstacles", "p5_bad_posture"])
 def test_ground_obstacles_block_the_straight_base_route(name: str) -> None:
-    problem = _problem(name)
+    problem = scene_problem(name)
     obstacles = _obstacles(problem)
     assert set(obstacles) >= GROUND_OBSTACLES, f"{name}: missing ground obstacles"
     for ground in GROUND_OBSTACLES:
-        lower, _ = _footprint(obstacles[ground])
+        lower, _ = footprint(obstacles[ground])
         assert abs(lower[2]) < 1e-9, f"{name}: {ground} does not stand on the floor"
     tucked = problem.robot.posture("tucked")
     for seed in SEEDS:
-        goal = _problem(name, seed).goal
+        goal = scene_problem(name, seed).goal
         line = edge_points(
             _with_arm(START_BASE, tucked),
             _with_arm(tuple(goal[:3]), tucked),
@@ -255,7 +208,7 @@ def test_ground_obstacles_block_the_straight_base_route(name: str) -> None:
             problem.weights,
             problem.wraps,
         )
-        hits = _hit_obstacles(problem, line, GROUND_OBSTACLES)
+        hits = hit_obstacles(problem, line, GROUND_OBSTACLES)
         assert hits, (
             f"{name} seed {seed}: the straight base line to the goal base {goal[:3]} with the "
             "arm tucked touches no ground obstacle"
@@ -264,7 +217,7 @@ def test_ground_obstacles_block_the_straight_base_route(name: str) -> None:
 
 @pytest.mark.parametrize("name", ["p2_table_obstacles", "p4_shelf_obstacles", "p5_bad_posture"])
 def test_ground_obstacles_leave_a_way_through(name: str) -> None:
-    problem = _problem(name)
+    problem = scene_problem(name)
     for arm_name in sorted({"tucked", problem.scene.predefined_posture}):
         route = _route(problem, DETOURS[name], problem.robot.posture(arm_name))
         free = problem.checker.are_free(route)
@@ -281,10 +234,10 @@ TABLE_EDGE = [(x, y, 0.0) for x in (1.2, 1.25, 1.3) for y in (-0.2, 0.0, 0.2)]
 
 
 def test_p5_predefined_posture_puts_the_arm_under_the_table() -> None:
-    problem = _problem("p5_bad_posture")
+    problem = scene_problem("p5_bad_posture")
     robot, checker = problem.robot, problem.checker
     table = _obstacles(problem)["table_top"]
-    lower, upper = _footprint(table)
+    lower, upper = footprint(table)
     tucked = robot.posture("tucked")
     wrist = next(j.pin_id for j in robot.arm_joints if j.name == "r_wrist_flex_joint")
     for base in TABLE_EDGE:
@@ -304,7 +257,7 @@ def test_p5_predefined_posture_puts_the_arm_under_the_table() -> None:
             assert under, f"p5_bad_posture: at {base} the arm point {point} is not under the table"
         # The arm cannot simply be raised into the basic posture: it is trapped under the table.
         motion = edge_points(q, _with_arm(base, tucked), 0.01, problem.weights, problem.wraps)
-        hits = _hit_obstacles(problem, motion, {"table_top"})
+        hits = hit_obstacles(problem, motion, {"table_top"})
         assert hits == {"table_top"}, (
             f"p5_bad_posture: at {base} the arm moves from q_pre to tucked without touching "
             "the table top"
@@ -317,8 +270,8 @@ def test_p5_predefined_posture_puts_the_arm_under_the_table() -> None:
 def _corridor(problem: Problem) -> tuple[tuple[float, float], tuple[float, float]]:
     """(x range, y range) of the free corridor between the two walls."""
     obstacles = _obstacles(problem)
-    south_lo, south_hi = _footprint(obstacles["wall_south"])
-    north_lo, north_hi = _footprint(obstacles["wall_north"])
+    south_lo, south_hi = footprint(obstacles["wall_south"])
+    north_lo, north_hi = footprint(obstacles["wall_north"])
     np.testing.assert_allclose(
         (south_lo[0], south_hi[0]), (north_lo[0], north_hi[0]), err_msg="p6: walls misaligned"
     )
@@ -326,29 +279,29 @@ def _corridor(problem: Problem) -> tuple[tuple[float, float], tuple[float, float
 
 
 def test_p6_corridor_is_the_only_way_through() -> None:
-    problem = _problem("p6_narrow_passage")
+    problem = scene_problem("p6_narrow_passage")
     obstacles = _obstacles(problem)
     (x0, x1), (y0, y1) = _corridor(problem)
-    south_lo, _ = _footprint(obstacles["wall_south"])
-    _, north_hi = _footprint(obstacles["wall_north"])
+    south_lo, _ = footprint(obstacles["wall_south"])
+    _, north_hi = footprint(obstacles["wall_north"])
     assert south_lo[1] <= ROOM[1][0] + 1e-9 and north_hi[1] >= ROOM[1][1] - 1e-9, (
         "p6_narrow_passage: the walls do not reach the room's sides"
     )
     assert x1 - x0 >= 1.8, f"p6_narrow_passage: corridor only {x1 - x0} m long"
     for wall in ("wall_south", "wall_north"):
-        assert _footprint(obstacles[wall])[1][2] >= 1.45, f"p6_narrow_passage: {wall} too low"
+        assert footprint(obstacles[wall])[1][2] >= 1.45, f"p6_narrow_passage: {wall} too low"
     start, target = problem.start, problem.goal_pose[:3, 3]
     assert start[0] < x0 - 0.35 and target[0] > x1 + 0.35, (
         "p6_narrow_passage: the corridor is not between the start and the target"
     )
     for seed in SEEDS:
-        goal = _problem("p6_narrow_passage", seed).goal
+        goal = scene_problem("p6_narrow_passage", seed).goal
         assert goal[0] > x1, f"p6_narrow_passage seed {seed}: goal base {goal[:3]} not past it"
     assert 0.7 < y1 - y0 < 0.85, f"p6_narrow_passage: corridor {y1 - y0} m wide"
 
 
 def test_p6_predefined_posture_cannot_pass_but_tucked_can() -> None:
-    problem = _problem("p6_narrow_passage")
+    problem = scene_problem("p6_narrow_passage")
     checker = problem.checker
     (x0, x1), (y0, y1) = _corridor(problem)
     q_pre, tucked = problem.predefined, problem.robot.posture("tucked")
@@ -384,5 +337,5 @@ def test_p6_predefined_posture_cannot_pass_but_tucked_can() -> None:
     assert checker.are_free(_route(problem, route, tucked)).all(), (
         "p6_narrow_passage: the tucked route through the corridor collides"
     )
-    hits = _hit_obstacles(problem, _route(problem, route, q_pre), {"wall_south", "wall_north"})
+    hits = hit_obstacles(problem, _route(problem, route, q_pre), {"wall_south", "wall_north"})
     assert hits, "p6_narrow_passage: the route with q_pre touches no corridor wall"
