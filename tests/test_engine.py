@@ -41,17 +41,23 @@ class PointChecker:
         return free
 
 
-def _engine(checker: PointChecker, batch: int = 16) -> LazyPRMStar:
+def _engine(
+    checker: PointChecker,
+    batch: int = 16,
+    max_edge: float | None = None,
+    search: str = "incremental",
+) -> LazyPRMStar:
     return LazyPRMStar(
         checker,
         START,
         WEIGHTS,
         WRAPS,
         UniformSampler(np.zeros(2), np.ones(2), WRAPS),
-        KNearestConnector(WEIGHTS, WRAPS, k_rrg=2 * np.e),
+        KNearestConnector(WEIGHTS, WRAPS, k_rrg=2 * np.e, max_edge=max_edge),
         SingleGoal(GOAL),
         resolution=0.005,
         batch=batch,
+        search=search,
     )
 
 
@@ -198,3 +204,28 @@ def test_k_grows_logarithmically() -> None:
     assert k_for(1000, 1.5 * np.e + np.e / 10) == int(
         np.ceil((1.5 * np.e + np.e / 10) * np.log(1001))
     )
+
+
+@pytest.mark.parametrize("max_edge", [0.05, 0.2])
+def test_max_edge_never_connects_a_longer_edge(max_edge: float) -> None:
+    engine = _engine(PointChecker([WALL]), max_edge=max_edge)
+    outcome = engine.run(Budget(max_samples=1500), np.random.default_rng(1))
+    roadmap = engine.roadmap
+    lengths = roadmap._cost[: roadmap._edges]
+    assert len(lengths) > 0 and lengths.max() <= max_edge, f"an edge of {lengths.max()}"
+    if max_edge >= 0.2:
+        assert outcome.path is not None, "bounded edges still find a way over the wall"
+
+
+@pytest.mark.parametrize("search", ["incremental", "astar"])
+def test_both_searches_converge_and_repeat(search: str) -> None:
+    runs = [
+        _engine(PointChecker([WALL]), search=search).run(
+            Budget(max_samples=3000), np.random.default_rng(2)
+        )
+        for _ in range(2)
+    ]
+    assert runs[0].path is not None and runs[1].path is not None
+    assert np.array_equal(runs[0].path, runs[1].path)
+    assert runs[0].cost == runs[1].cost
+    assert runs[0].cost == pytest.approx(OPTIMUM, rel=0.05), f"{search}: {runs[0].cost}"

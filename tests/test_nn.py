@@ -121,3 +121,25 @@ def test_fewer_points_than_k() -> None:
     nn.add(np.array([[1.0, 0.0], [0.0, 2.0]]))
     idx, dist = nn.k_nearest(np.zeros((1, 2)), 5)
     assert idx.tolist() == [[0, 1]] and dist.tolist() == [[1.0, 2.0]]
+
+
+@pytest.mark.parametrize("radius", [0.3, 1.0, 2.5])
+def test_radius_bounded_query_matches_brute_force(radius: float) -> None:
+    """k nearest within a radius: the brute-force k nearest, cut at the radius."""
+    rng = np.random.default_rng(2)
+    weights = np.array([1.0, 1.0, 0.97, 0.5])
+    wraps = np.array([False, False, True, True])
+    lower, upper = np.array([-2.0, -2.0, -np.pi, -np.pi]), np.array([2.0, 2.0, np.pi, np.pi])
+    points = rng.uniform(lower, upper, (700, 4))
+    nn = NearestNeighbors(weights, wraps, buffer=64, leafsize=8)
+    nn.add(points[:500])
+    nn.add(points[500:])  # some in the tail
+    queries = rng.uniform(lower, upper, (40, 4))
+    idx, dist = nn.k_nearest(queries, 12, radius)
+    for q, row_i, row_d in zip(queries, idx, dist, strict=True):
+        exact = distance(points, q, weights, wraps)
+        order = np.lexsort((np.arange(len(points)), exact))[:12]
+        expected = order[exact[order] <= radius]
+        found = row_i[row_i >= 0]
+        assert found.tolist() == expected.tolist(), f"radius {radius}: {found} != {expected}"
+        assert np.all(np.isinf(row_d[row_i < 0])) and np.all(row_d[row_i >= 0] <= radius)

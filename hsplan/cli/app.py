@@ -416,8 +416,18 @@ def _print_plan(result: Any, target: Path, plot: Path | None) -> None:
         markup=False,
     )
     out.print(
-        f"  time: collision {c.time_collision:.2f} s, nearest neighbours {c.time_nearest:.2f} s, "
-        f"search {c.time_search:.2f} s, sampling {c.time_sampling:.2f} s",
+        f"  {c.edges_rejected} candidate edges rejected by the floor filter; edge states checked "
+        f"{c.edge_states}, skipped by early exit {c.edge_states_saved}; "
+        f"{c.expansions} search expansions",
+        markup=False,
+    )
+    shares = c.shares()
+    out.print(
+        f"  time: collision {c.time_collision:.2f} s ({shares['collision']:.0%}), "
+        f"nearest neighbours {c.time_nearest:.2f} s ({shares['nearest']:.0%}), "
+        f"search {c.time_search:.2f} s ({shares['search']:.0%}), "
+        f"sampling {c.time_sampling:.2f} s ({shares['sampling']:.0%}), "
+        f"bookkeeping {c.time_bookkeeping:.2f} s ({shares['bookkeeping']:.0%})",
         markup=False,
     )
     out.print(f"  result: {target}" + (f", plot: {plot}" if plot else ""), markup=False)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -29,6 +29,20 @@ class LazyPRMParams(PlannerParams):
         default=0.01, gt=0, description="Edge collision-check step in metric units (~[m])."
     )
     batch: int = Field(default=32, gt=0, description="Samples drawn and checked per batch.")
+    max_edge: float | None = Field(
+        default=None,
+        gt=0,
+        description="Longest edge in metric units (~[m]): farther neighbours are not connected; "
+        "null: unbounded.",
+    )
+    floor_filter: bool = Field(
+        default=True,
+        description="Drop candidate edges whose base certainly enters an upright solid obstacle.",
+    )
+    search: Literal["incremental", "astar"] = Field(
+        default="incremental",
+        description="Graph search: incremental LPA* repairs the last search; astar starts over.",
+    )
 
 
 class Planner(ABC):

@@ -34,10 +34,12 @@ class CoupledPlanner(Planner):
             problem.weights,
             problem.wraps,
             UniformSampler(problem.lower, problem.upper, problem.wraps),
-            KNearestConnector(problem.weights, problem.wraps, k_rrg),
+            KNearestConnector(problem.weights, problem.wraps, k_rrg, params.max_edge),
             SingleGoal(problem.goal),
             resolution=params.resolution,
             batch=params.batch,
+            search=params.search,
+            edge_filter=problem.checker.solid_floor if params.floor_filter else None,
         )
         outcome = engine.run(budget, np.random.default_rng(seed))
         return result_from_outcome(self, problem, budget, seed, outcome, params.resolution)

@@ -42,6 +42,7 @@ class Roadmap:
         self._checked = np.zeros(0, dtype=bool)  #: known valid
         self._edges = 0  #: edges ever added (dead ones included)
         self.edge_count = 0  #: live edges
+        self.expansions = 0  #: vertices expanded by shortest_path, over the roadmap's life
 
     def add_vertices(self, count: int) -> None:
         self._head = np.concatenate([self._head, np.full(count, -1, dtype=np.int64)])
@@ -105,7 +106,7 @@ class Roadmap:
         pruned (the caller's best solution so far). None if no goal is reachable below
         ``bound``.
         """
-        vertices, edges, cost = _astar(
+        vertices, edges, cost, expanded = _astar(
             self._head,
             self._to,
             self._following,
@@ -116,6 +117,7 @@ class Roadmap:
             start,
             bound,
         )
+        self.expansions += int(expanded)
         if len(vertices) == 0:
             return None
         return vertices.tolist(), edges.tolist(), float(cost)
@@ -153,8 +155,9 @@ def _astar(
     goals: np.ndarray,
     start: int,
     bound: float,
-) -> tuple[np.ndarray, np.ndarray, float]:
-    """A* with an indexed binary heap (decrease-key), keyed by (f, vertex)."""
+) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """A* with an indexed binary heap (decrease-key), keyed by (f, vertex); also returns the
+    number of vertices expanded."""
     n = len(head)
     g = np.full(n, np.inf)
     via = np.full(n, -1, np.int64)  # the half-edge a vertex was reached by
@@ -162,6 +165,7 @@ def _astar(
     heap = np.empty(n, np.int64)
     key = np.empty(n)
     where = np.full(n, -1, np.int64)  # position in the heap, -1 if not in it
+    expanded = 0
     g[start] = 0.0
     key[start] = heuristic[start]
     heap[0], where[start], size = start, 0, 1
@@ -176,21 +180,10 @@ def _astar(
         if key[u] >= bound:
             break
         if goals[u]:
-            count = 1
-            v = u
-            while via[v] != -1:
-                v = to[via[v] ^ 1]
-                count += 1
-            vertices = np.empty(count, np.int64)
-            edges = np.empty(count - 1, np.int64)
-            v = u
-            for i in range(count - 1, 0, -1):
-                vertices[i] = v
-                edges[i - 1] = via[v] // 2
-                v = to[via[v] ^ 1]
-            vertices[0] = v
-            return vertices, edges, g[u]
+            vertices, edges = path_to(to, via, u, start)
+            return vertices, edges, g[u], expanded
         closed[u] = True
+        expanded += 1
         h = head[u]
         while h != -1:
             v = to[h]
@@ -205,7 +198,31 @@ def _astar(
                         size += 1
                     _sift_up(heap, key, where, where[v])
             h = following[h]
-    return np.empty(0, np.int64), np.empty(0, np.int64), np.inf
+    return np.empty(0, np.int64), np.empty(0, np.int64), np.inf, expanded
+
+
+@njit(cache=True)
+def path_to(
+    to: np.ndarray, via: np.ndarray, goal: int, start: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and edges from ``start`` to ``goal`` following ``via`` (the half-edge each
+    vertex was reached by) back from the goal; empty arrays if the chain does not lead there."""
+    count = 1
+    v = goal
+    while v != start:
+        if via[v] == -1 or count > len(via):
+            return np.empty(0, np.int64), np.empty(0, np.int64)
+        v = to[via[v] ^ 1]
+        count += 1
+    vertices = np.empty(count, np.int64)
+    edges = np.empty(count - 1, np.int64)
+    v = goal
+    for i in range(count - 1, 0, -1):
+        vertices[i] = v
+        edges[i - 1] = via[v] // 2
+        v = to[via[v] ^ 1]
+    vertices[0] = v
+    return vertices, edges
 
 
 @njit(cache=True)

@@ -245,12 +245,15 @@ def query(
     period: np.ndarray,
     queries: np.ndarray,
     k: int,
+    radius: float = np.inf,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The k nearest stored points to each query: indices and distances, (m, k) each.
 
     ``tree`` is what ``build`` returned for points ``0 .. n_tree - 1``; ``tail`` holds the
     points ``n_tree, n_tree + 1, ...``, scanned by brute force. Rows are sorted by distance,
-    then index; ``1 <= k <=`` the points stored (``NearestNeighbors`` ensures both).
+    then index; ``1 <= k <=`` the points stored (``NearestNeighbors`` ensures both). Only
+    points within ``radius`` count (and prune the descent); a row with fewer than k of them
+    ends in index -1, distance inf.
     """
     ordered, perm, start, end, split_dim, left, right, lower, upper = tree
     m = queries.shape[0]
@@ -261,6 +264,8 @@ def query(
     for node in range(n_nodes):
         if split_dim[node] == LEAF:
             widest = max(widest, end[node] - start[node])
+    within = radius * radius  # points farther than the radius are never offered
+    reach = within * SLACK  # nor are boxes farther than it visited
     for r in prange(m):  # queries are independent: one thread each, same results
         heap_d = np.empty(k)
         heap_i = np.empty(k, np.int64)
@@ -270,7 +275,9 @@ def query(
         q = queries[r]
         size = 0
         for t in range(len(tail)):
-            size = _offer(heap_d, heap_i, size, k, _distance2(q, tail[t], period), n_tree + t)
+            d = _distance2(q, tail[t], period)
+            if d <= within:
+                size = _offer(heap_d, heap_i, size, k, d, n_tree + t)
         top = 0
         if n_nodes > 0:
             stack[0] = 0
@@ -279,14 +286,14 @@ def query(
         while top > 0:
             top -= 1
             node = stack[top]
-            if size == k and stack_d[top] > heap_d[0] * SLACK:
+            if stack_d[top] > (heap_d[0] * SLACK if size == k else reach):
                 continue
             if split_dim[node] == LEAF:
                 first = start[node]
                 _leaf_distances2(q, ordered, period, first, end[node], scratch)
                 for t in range(first, end[node]):
                     d = scratch[t - first]
-                    if size < k or d <= heap_d[0]:
+                    if (size < k and d <= within) or (size == k and d <= heap_d[0]):
                         size = _offer(heap_d, heap_i, size, k, d, perm[t])
                 continue
             a, b = left[node], right[node]
@@ -294,13 +301,15 @@ def query(
             db = _box_distance2(q, lower[b], upper[b], period)
             if da > db:
                 a, b, da, db = b, a, db, da
-            worst = heap_d[0] * SLACK if size == k else np.inf
+            worst = heap_d[0] * SLACK if size == k else reach
             if db <= worst:  # the farther child first, so that the nearer is popped next
                 stack[top], stack_d[top] = b, db
                 top += 1
             if da <= worst:
                 stack[top], stack_d[top] = a, da
                 top += 1
+        for t in range(size, k):
+            out_d[r, t], out_i[r, t] = np.inf, -1
         for t in range(size - 1, -1, -1):  # heap sort: the worst goes last
             out_d[r, t], out_i[r, t] = np.sqrt(heap_d[0]), heap_i[0]
             if t > 0:

@@ -1,35 +1,61 @@
 """LazyPRM* (Hauser 2015), numpy-native, with pluggable sampler, connector and goal source.
 
 As OMPL's LazyPRMstar behaves: vertices are collision-checked when added; edges are added
-unchecked between a new vertex and its k = ceil(k_rrg log(n + 1)) nearest neighbours, and are
-checked only when they lie on a candidate shortest path from the start to a goal. An invalid
-edge is removed and the search repeats; results are cached. The planner is anytime: it keeps
-adding samples and searching (A* under the metric, pruned by the best cost so far) until the
-budget ends, recording every improvement. Each new best path is re-checked at a resolution four
-times finer before it is accepted.
+unchecked between a new vertex and its k = ceil(k_rrg log(n + 1)) nearest neighbours (within
+``max_edge``, if set), and are checked only when they lie on a candidate shortest path from the
+start to a goal. An invalid edge is removed and the search repeats; results are cached. The
+planner is anytime: it keeps adding samples and searching (pruned by the best cost so far)
+until the budget ends, recording every improvement. Each new best path is re-checked at a
+resolution four times finer before it is accepted.
+
+What keeps it fast when the world grows (a walled flat, where most candidate paths cross a
+wall): an optional edge filter drops, before they enter the roadmap, the candidate edges that
+certainly collide (the base inside a wall, :mod:`hsplan.world.floor`); the candidate path's edges are checked together in bisection order and the check stops
+at the first collision (:mod:`hsplan.planning.edges`); the search is incremental (LPA*,
+:mod:`hsplan.planning.lpastar`), so after the invalid edges are removed, or new vertices
+arrive, it repairs the last search instead of starting over.
 """
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from time import perf_counter
 from typing import Protocol
 
 import numpy as np
 
-from hsplan.planning import graph, nn
+from hsplan.planning import edges, graph, lpastar, nn
 from hsplan.planning.arrays import GrowingArray
 from hsplan.planning.graph import Components, Roadmap
+from hsplan.planning.lpastar import IncrementalSearch
 from hsplan.planning.parts import Connector, GoalSource, Sampler
 from hsplan.planning.result import Budget, CostPoint, Counters
-from hsplan.robot.metric import distance, edge_points
+from hsplan.robot.metric import distance
 from hsplan.world.collision import CheckStats
 
 #: Factor between the planner's edge resolution and the final re-check's.
 VERIFY_FACTOR = 4
-#: Once a solution exists, search again when the roadmap grew by this share of its size.
+#: Once a solution exists, search again when the roadmap grew by this share of its size...
 SEARCH_GROWTH = 0.02
+#: ... and enough samples were drawn since the last search to pay for it: this many vertex
+#: expansions of graph search per sample drawn. A search that must certify a best path over
+#: a large roadmap expands most of it; without this, search would outgrow sampling and
+#: collision checking as the roadmap grows. Expansions are counted, not timed, so runs repeat.
+SEARCH_EXPANSIONS_PER_SAMPLE = 4.0
+
+
+class EdgeFilter(Protocol):
+    """Finds candidate edges that certainly collide before any check
+    (:class:`~hsplan.world.floor.SolidFloor`)."""
+
+    def blocked_edges(
+        self, a: np.ndarray, b: np.ndarray, steps: np.ndarray, stride: int
+    ) -> np.ndarray: ...
+
+
+#: The edge filter looks at every this-many-th state of the edge check (5 cm of base travel
+#: at the default resolution).
+FILTER_SPACING = 0.05
 
 
 class StateChecker(Protocol):
@@ -53,7 +79,11 @@ class EngineOutcome:
 
 
 class LazyPRMStar:
-    """The engine. ``resolution`` is the edge-check step in the metric's units."""
+    """The engine. ``resolution`` is the edge-check step in the metric's units.
+
+    ``search`` is ``"incremental"`` (LPA*, the default) or ``"astar"`` (a fresh A* after every
+    change, as before the incremental search; kept for comparison).
+    """
 
     def __init__(
         self,
@@ -67,8 +97,13 @@ class LazyPRMStar:
         *,
         resolution: float = 0.01,
         batch: int = 32,
+        search: str = "incremental",
+        edge_filter: EdgeFilter | None = None,
     ) -> None:
+        if search not in ("incremental", "astar"):
+            raise ValueError(f"search must be 'incremental' or 'astar', not {search!r}")
         graph.warm_up()
+        lpastar.warm_up()
         nn.warm_up()
         self.checker = checker
         self.start = np.asarray(start, dtype=float)
@@ -79,10 +114,14 @@ class LazyPRMStar:
         self.goal_source = goals
         self.resolution = resolution
         self.batch = batch
+        self.edge_filter = edge_filter
         self.roadmap = Roadmap()
+        self.incremental = search == "incremental"
+        self.lpa = IncrementalSearch(self.roadmap)
         self.sets = Components()
         self._states = GrowingArray(len(start))
         self.goal_ids: list[int] = []
+        self._fine: set[int] = set()  #: edges confirmed at the finer verification resolution
         self.counters = Counters()
 
     @property
@@ -111,9 +150,23 @@ class LazyPRMStar:
         n = len(self.states)
         pairs = np.unique(np.maximum(vs[keep], us[keep]) * n + np.minimum(vs[keep], us[keep]))
         high, low = pairs // n, pairs % n
-        costs = distance(self.states[high], self.states[low], self.weights, self.wraps)
-        self.roadmap.connect(high, low, costs)
+        a, b = self.states[high], self.states[low]
+        costs = distance(a, b, self.weights, self.wraps)
+        if self.edge_filter is not None and len(high):
+            # Edges through a wall never enter the roadmap: each would otherwise cost a
+            # graph search when it first lies on a candidate path.
+            start = perf_counter()
+            steps = edges.steps_of(costs, self.resolution)
+            stride = max(1, int(FILTER_SPACING / self.resolution))
+            keep = ~self.edge_filter.blocked_edges(a, b, steps, stride)
+            high, low, costs = high[keep], low[keep], costs[keep]
+            self.counters.edges_rejected += int(len(keep) - keep.sum())
+            self.counters.time_collision += perf_counter() - start
+        edge_ids = self.roadmap.connect(high, low, costs)
         self.sets.union_edges(high, low)
+        if self.incremental:
+            self.lpa.add_vertices(self._heuristic(states))
+            self.lpa.edges_added(edge_ids)
         self.counters.vertices = len(self.states)
         self.counters.edges = self.roadmap.edge_count
         return ids
@@ -125,71 +178,100 @@ class LazyPRMStar:
         self.counters.state_checks += len(qs)
         return free
 
+    def _heuristic(self, qs: np.ndarray) -> np.ndarray:
+        """Metric distance from each of ``qs`` (n, dof) to the nearest goal (0 without goals)."""
+        if not self.goal_ids:
+            return np.zeros(len(qs))
+        goals = self.states[self.goal_ids]
+        return np.min([distance(qs, g, self.weights, self.wraps) for g in goals], axis=0)
+
     def _add_goal(self, q: np.ndarray) -> None:
         if self._check_states(q[None])[0]:
             [v] = self._add_vertices(q[None], np.ones(1, dtype=int))
             self.goal_ids.append(v)
             self.counters.goals = len(self.goal_ids)
+            if self.incremental:  # the heuristic changed everywhere: restart the search
+                self.lpa.set_goals(np.array(self.goal_ids), self._heuristic(self.states))
 
     # --- edges and search -------------------------------------------------------------------
 
-    def _edges_valid(self, edges: list[tuple[int, int]], resolution: float) -> list[bool]:
-        """Check edges at ``resolution``, all of them in one batch of interior states."""
-        points, owners = [], []
-        for k, (u, v) in enumerate(edges):
-            inner = edge_points(
-                self.states[u], self.states[v], resolution, self.weights, self.wraps
-            )[1:-1]
-            points.append(inner)
-            owners.append(np.full(len(inner), k))
-        self.counters.edge_checks += len(edges)
-        if not points or not sum(len(p) for p in points):
-            return [True] * len(edges)
-        free = self._check_states(np.concatenate(points))
-        owner = np.concatenate(owners)
-        bad = np.zeros(len(edges), dtype=bool)
-        np.logical_or.at(bad, owner[~free], True)
-        return (~bad).tolist()
+    def _check_edges(self, edge_ids: list[int], resolution: float) -> np.ndarray:
+        """Verdicts (VALID / INVALID / UNKNOWN) of roadmap edges checked together at
+        ``resolution``, stopping at the first level that finds one invalid."""
+        self.counters.edge_checks += len(edge_ids)
+        ends = np.array([self.roadmap.endpoints(e) for e in edge_ids], dtype=np.int64)
+        before = self.checker.stats.time
+        check = edges.check_edges(
+            self.checker.are_free,
+            self.states[ends[:, 0]],
+            self.states[ends[:, 1]],
+            resolution,
+            self.weights,
+            self.wraps,
+            abort=True,
+        )
+        self.counters.time_collision += self.checker.stats.time - before
+        self.counters.state_checks += check.states_checked
+        self.counters.edge_states += check.states_checked
+        self.counters.edge_states_saved += check.states_saved
+        return check.verdicts
 
-    def _search(self, best: float) -> tuple[list[int], float] | None:
-        """The best valid path costing less than ``best``, checking its edges lazily."""
+    def _remove(self, edge: int) -> None:
+        self.roadmap.remove_edge(edge)
+        if self.incremental:
+            self.lpa.edge_removed(edge)
+        self.counters.invalid_edges += 1
+
+    def _expansions(self) -> int:
+        return self.lpa.expansions if self.incremental else self.roadmap.expansions
+
+    def _shortest(self, best: float) -> tuple[list[int], list[int], float] | None:
+        start = perf_counter()
+        if self.incremental:
+            found = self.lpa.shortest_path(best)
+        else:
+            goals = np.zeros(len(self.states), dtype=bool)
+            goals[self.goal_ids] = True
+            found = self.roadmap.shortest_path(0, goals, self._heuristic(self.states), best)
+        self.counters.time_search += perf_counter() - start
+        self.counters.searches += 1
+        return found
+
+    def _search(self, best: float, deadline: float) -> tuple[list[int], float] | None:
+        """The best valid path costing less than ``best``, checking its edges lazily; None
+        if there is none, or the deadline [s, perf_counter] passes first."""
         root = self.sets.find(0)
         if not any(self.sets.find(g) == root for g in self.goal_ids):
             return None
-        goals = np.zeros(len(self.states), dtype=bool)
-        goals[self.goal_ids] = True
-        goal_states = self.states[self.goal_ids]
-        heuristic = np.min(
-            [distance(self.states, g, self.weights, self.wraps) for g in goal_states], axis=0
-        )
         roadmap = self.roadmap
-        while True:
-            start = perf_counter()
-            found = roadmap.shortest_path(0, goals, heuristic, best)
-            self.counters.time_search += perf_counter() - start
-            self.counters.searches += 1
+        while perf_counter() < deadline:
+            found = self._shortest(best)
             if found is None:
                 return None
-            path, edges, cost = found
-            unknown = [e for e in edges if not roadmap.is_checked(e)]
-            valid = self._edges_valid([roadmap.endpoints(e) for e in unknown], self.resolution)
-            for e, ok in zip(unknown, valid, strict=True):
-                if ok:
-                    roadmap.mark_valid(e)
-                else:
-                    roadmap.remove_edge(e)
-                    self.counters.invalid_edges += 1
-            if not all(valid):
-                continue
+            path, path_edges, cost = found
+            unknown = [e for e in path_edges if not roadmap.is_checked(e)]
+            if unknown:
+                verdicts = self._check_edges(unknown, self.resolution)
+                for e, verdict in zip(unknown, verdicts.tolist(), strict=True):
+                    if verdict == edges.VALID:
+                        roadmap.mark_valid(e)
+                    elif verdict == edges.INVALID:
+                        self._remove(e)
+                if (verdicts != edges.VALID).any():
+                    continue
             # Accept only what a four times finer check confirms.
-            pairs = list(itertools.pairwise(path))
-            fine = self._edges_valid(pairs, self.resolution / VERIFY_FACTOR)
-            if all(fine):
-                return path, cost
-            for e, ok in zip(edges, fine, strict=True):
-                if not ok:
-                    roadmap.remove_edge(e)
-                    self.counters.invalid_edges += 1
+            unconfirmed = [e for e in path_edges if e not in self._fine]
+            if unconfirmed:
+                fine = self._check_edges(unconfirmed, self.resolution / VERIFY_FACTOR)
+                for e, verdict in zip(unconfirmed, fine.tolist(), strict=True):
+                    if verdict == edges.VALID:
+                        self._fine.add(e)
+                    elif verdict == edges.INVALID:
+                        self._remove(e)
+                if (fine != edges.VALID).any():
+                    continue
+            return path, cost
+        return None
 
     # --- the loop -----------------------------------------------------------------------
 
@@ -206,6 +288,8 @@ class LazyPRMStar:
         initial_time: float | None = None
         rho_goal = self.goal_source.probability
         searched_at = 0
+        sampled_at = 0
+        search_work = 0
         while self.counters.samples < cap and perf_counter() < deadline:
             n = int(min(self.batch, cap - self.counters.samples))
             start = perf_counter()
@@ -224,19 +308,30 @@ class LazyPRMStar:
                 self._add_vertices(qs[free], tags[free])
             # Search when the roadmap has grown by a share of its size since the last
             # search (every batch while there is no solution): a count, so runs repeat.
-            due = best_path is None or len(self.states) - searched_at >= SEARCH_GROWTH * len(
-                self.states
+            due = best_path is None or (
+                len(self.states) - searched_at >= SEARCH_GROWTH * len(self.states)
+                and (self.counters.samples - sampled_at) * SEARCH_EXPANSIONS_PER_SAMPLE
+                >= search_work
             )
             if self.goal_ids and due:
                 searched_at = len(self.states)
-                found = self._search(best_cost)
+                sampled_at = self.counters.samples
+                before = self._expansions()
+                found = self._search(best_cost, deadline)
+                search_work = self._expansions() - before
                 if found is not None and found[1] < best_cost:
                     best_path, best_cost = found
                     now = perf_counter() - t0
                     if initial_time is None:
                         initial_time = now
                     trace.append(CostPoint(time=now, cost=best_cost, samples=self.counters.samples))
-        self.counters.time_total = perf_counter() - t0
+        c = self.counters
+        c.time_total = perf_counter() - t0
+        c.expansions = self._expansions()
+        c.time_bookkeeping = max(
+            0.0,
+            c.time_total - c.time_collision - c.time_nearest - c.time_search - c.time_sampling,
+        )
         path = self.states[best_path] if best_path is not None else None
         return EngineOutcome(
             path,

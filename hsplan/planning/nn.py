@@ -4,8 +4,11 @@ Coordinates are scaled by the metric weights, so that Eq. 3 becomes the Euclidea
 wrapping entries (theta, continuous joints) become periodic axes of a k-d tree, so that the
 short way round is what the tree measures. The tree is the compiled kernel in
 ``hsplan.planning.kdtree``. Insertion is incremental: new points sit in a tail that each
-query scans by brute force, and are merged into a rebuilt tree (a few ms at 20,000 points)
-once the tail holds ``buffer`` points.
+query scans by brute force, and are merged into a rebuilt tree once the tail holds
+``max(buffer, 4 sqrt(n))`` points. A rebuild costs O(n log n) (5 ms at 20,000 points, 65 ms at
+150,000) and a tail point costs every query a distance: a tail growing as sqrt(n) balances the
+two (at 60,000 vertices, inserting and querying took 6.8 s instead of 9.1 s with a fixed
+256-point tail, whose rebuilds grow as n^2).
 """
 
 from __future__ import annotations
@@ -16,6 +19,9 @@ import numpy as np
 
 from hsplan.planning import kdtree
 from hsplan.planning.arrays import GrowingArray
+
+#: The tail may hold this many times sqrt(n) points before the tree is rebuilt.
+TAIL_PER_ROOT = 4.0
 
 
 @cache
@@ -58,19 +64,25 @@ class NearestNeighbors:
     def add(self, qs: np.ndarray) -> None:
         """Append configurations (N, dof); their indices follow the existing ones."""
         self._store.extend(self.embed(qs))
-        if len(self._store) - self._tree_size >= self.buffer:
+        tail = len(self._store) - self._tree_size
+        if tail >= max(self.buffer, TAIL_PER_ROOT * np.sqrt(len(self._store))):
             self._tree = kdtree.build(self._store.view(), self.leafsize)
             self._tree_size = len(self._store)
             self.rebuilds += 1
 
-    def k_nearest(self, qs: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    def k_nearest(
+        self, qs: np.ndarray, k: int, radius: float = np.inf
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Indices and distances (N, k') of the k nearest stored points to each query.
 
-        Rows are sorted by distance, ties by index; k' = min(k, stored points).
+        Rows are sorted by distance, ties by index; k' = min(k, stored points). With a
+        ``radius``, only points within it count: a row with fewer ends in -1 / inf.
         """
         y = np.ascontiguousarray(self.embed(qs))
         k = min(k, len(self._store))
         if k <= 0:
             return np.empty((len(y), 0), dtype=int), np.empty((len(y), 0))
         tail = self._store.view()[self._tree_size :]
-        return kdtree.query(self._tree, self._tree_size, tail, self._kernel_period, y, k)
+        return kdtree.query(
+            self._tree, self._tree_size, tail, self._kernel_period, y, k, float(radius)
+        )

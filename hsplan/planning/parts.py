@@ -68,17 +68,23 @@ def k_for(n: int, k_rrg: float) -> int:
 
 
 class KNearestConnector:
-    """The k nearest vertices under the metric, k = ceil(k_rrg log(n + 1))."""
+    """The k nearest vertices under the metric, k = ceil(k_rrg log(n + 1)), within
+    ``max_edge`` (metric units; None: unbounded), as OMPL's PRM* with a range."""
 
-    def __init__(self, weights: np.ndarray, wraps: np.ndarray, k_rrg: float) -> None:
+    def __init__(
+        self, weights: np.ndarray, wraps: np.ndarray, k_rrg: float, max_edge: float | None = None
+    ) -> None:
         self.nn = NearestNeighbors(weights, wraps)
         self.k_rrg = k_rrg
+        self.radius = np.inf if max_edge is None else float(max_edge)
 
     def add(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> list[np.ndarray]:
         self.nn.add(states)
         k = k_for(len(self.nn), self.k_rrg)
         # k + 1: each new vertex finds itself, which the engine skips.
-        idx, _ = self.nn.k_nearest(states, k + 1)
+        idx, _ = self.nn.k_nearest(states, k + 1, self.radius)
+        if np.isfinite(self.radius):
+            return [row[row >= 0] for row in idx]
         return list(idx)
 
 

@@ -48,16 +48,33 @@ class Counters(BaseModel):
     samples: int = 0  #: samples drawn (valid or not)
     vertices: int = 0  #: vertices in the roadmap (valid samples, start and goals)
     edges: int = 0  #: edges in the roadmap (lazy: most never checked)
-    state_checks: int = 0  #: configurations collision-checked
-    edge_checks: int = 0  #: edges collision-checked
+    state_checks: int = 0  #: configurations collision-checked (samples and edge states)
+    edge_checks: int = 0  #: edges collision-checked (at the edge or the verification step)
     invalid_edges: int = 0  #: edges found in collision and removed
+    edges_rejected: int = 0  #: candidate edges the edge filter found certainly colliding
+    edge_states: int = 0  #: interior edge states collision-checked
+    edge_states_saved: int = 0  #: interior states of invalid edges skipped by early exit
     searches: int = 0  #: graph searches run
+    expansions: int = 0  #: vertices expanded by graph search
     goals: int = 0  #: goal configurations in the roadmap
     time_sampling: float = 0.0
     time_nearest: float = 0.0
     time_collision: float = 0.0
     time_search: float = 0.0
+    time_bookkeeping: float = 0.0  #: the rest: roadmap growth, edge costs, heuristic values
     time_total: float = 0.0
+
+    def shares(self) -> dict[str, float]:
+        """Share of ``time_total`` [0, 1] in collision checking, nearest neighbours, search,
+        sampling and bookkeeping."""
+        total = max(self.time_total, 1e-12)
+        return {
+            "collision": self.time_collision / total,
+            "nearest": self.time_nearest / total,
+            "search": self.time_search / total,
+            "sampling": self.time_sampling / total,
+            "bookkeeping": self.time_bookkeeping / total,
+        }
 
 
 class CostPoint(BaseModel):

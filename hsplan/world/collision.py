@@ -27,6 +27,7 @@ check. :meth:`CollisionChecker.are_free` runs the filter in numpy over chunks of
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import weakref
@@ -40,6 +41,7 @@ from hsplan.errors import RobotModelError
 from hsplan.robot.model import RobotModel
 from hsplan.world.bodies import BodySpheres, transform_points
 from hsplan.world.certify import certify_box
+from hsplan.world.floor import SolidFloor, base_points
 from hsplan.world.shapes import ReachGrid, Shape, ShapeField
 from hsplan.world.spheres import cover_geometry, merge_spheres
 
@@ -199,6 +201,17 @@ class CollisionChecker:
     def pair_count(self) -> int:
         """Collision pairs of the exact check (self, robot-obstacle and constant self pairs)."""
         return len(self.geom_model.collisionPairs)
+
+    @functools.cached_property
+    def solid_floor(self) -> SolidFloor:
+        """Where the base certainly collides with upright solid obstacles, whatever the arm
+        (:mod:`hsplan.world.floor`): the lazy planner's edge pre-filter."""
+        rigid = [
+            (g.geometry, np.asarray(g.placement.homogeneous))
+            for g in self.geom_model.geometryObjects[: self.n_robot]
+            if g.parentJoint == 1
+        ]
+        return SolidFloor.build(self.shapes, base_points(rigid))
 
     @property
     def reach_radius(self) -> float:

@@ -1,0 +1,133 @@
+"""Collision checks of roadmap edges that stop at the first collision.
+
+An edge a -> b is valid when its interior states, spaced no farther apart than the
+resolution (the states of :func:`hsplan.robot.metric.edge_points`: ``t = i / m`` for
+``i = 1 .. m - 1``, ``m = ceil(length / resolution)``), are all free. Checking them from one
+end to the other wastes most of the work on an invalid edge: a wall is usually met somewhere
+in the middle. Here the states are visited in bisection order (van der Corput, as OMPL's
+discrete motion validator does), level by level: level 1 is the state nearest the middle,
+level 2 the quarter points, and so on, each level halving the gaps left by the ones before
+it. With ``S`` the power of two at or above ``m``, level ``l`` holds the interior indices
+that are odd multiples of ``S / 2^l``; over all levels every interior index is visited
+exactly once, so a valid edge costs exactly what it cost before and the verdict is the same
+for every edge.
+
+Edges are checked together, one batch of the collision checker per level across all of
+them, so that the batched checker stays busy while each edge stops at its first colliding
+state. With ``abort=True`` (the lazy search's candidate path) the whole check stops at the
+end of the first level that finds any edge invalid: the path is dead, and the edges not yet
+decided are left unknown for a later search rather than checked to the end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from hsplan.robot.metric import difference, distance, wrap_angle
+
+#: Verdicts of :func:`check_edges`.
+VALID, INVALID, UNKNOWN = 1, 0, -1
+
+
+@dataclass(frozen=True)
+class EdgeCheck:
+    """The outcome of :func:`check_edges` for a batch of edges."""
+
+    verdicts: np.ndarray  #: (n,) VALID, INVALID or UNKNOWN (abandoned by ``abort``)
+    states_checked: int  #: interior states collision-checked
+    states_saved: int  #: interior states of the invalid edges left unchecked by early exit
+
+
+def interior_counts(
+    a: np.ndarray, b: np.ndarray, resolution: float, weights: np.ndarray, wraps: np.ndarray
+) -> np.ndarray:
+    """Number of steps ``m`` of each edge (n,): ``m - 1`` interior states to check."""
+    return steps_of(np.atleast_1d(distance(a, b, weights, wraps)), resolution)
+
+
+def steps_of(length: np.ndarray, resolution: float) -> np.ndarray:
+    """Steps ``m`` of edges of metric ``length`` (n,) at ``resolution`` (as edge_points)."""
+    return np.maximum(1, np.ceil(length / resolution)).astype(np.int64)
+
+
+def bisection_level(steps: np.ndarray, level: int) -> tuple[np.ndarray, np.ndarray]:
+    """The interior states of level ``level`` (>= 1) of edges with ``steps`` (n,) steps.
+
+    Returns ``(owner, index)``: for each state, its edge and its index ``i`` in ``1 .. m-1``.
+    """
+    span = np.left_shift(1, np.ceil(np.log2(np.maximum(steps, 1))).astype(np.int64))
+    span = np.where(span < steps, span * 2, span)  # guard against log2 rounding down
+    offset = span >> level
+    stride = span >> (level - 1)
+    count = np.where(offset > 0, -(-(steps - offset) // np.maximum(stride, 1)), 0)
+    count = np.maximum(count, 0)
+    owner = np.repeat(np.arange(len(steps)), count)
+    first = np.cumsum(count) - count
+    rank = np.arange(len(owner)) - np.repeat(first, count)
+    return owner, offset[owner] + rank * stride[owner]
+
+
+def levels(steps: np.ndarray) -> int:
+    """Bisection levels needed to visit every interior state of every edge."""
+    top = int(steps.max(initial=1))
+    return max(0, int(np.ceil(np.log2(top)))) if top > 1 else 0
+
+
+def check_edges(
+    are_free: Callable[[np.ndarray], np.ndarray],
+    a: np.ndarray,
+    b: np.ndarray,
+    resolution: float,
+    weights: np.ndarray,
+    wraps: np.ndarray,
+    *,
+    abort: bool = False,
+) -> EdgeCheck:
+    """Check the edges ``a[i] -> b[i]`` (n, dof) at ``resolution`` (metric units), in
+    bisection order, each edge stopping at its first colliding state.
+
+    The end points are not checked (roadmap vertices are checked when they are added).
+    """
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    b = np.atleast_2d(np.asarray(b, dtype=float))
+    n = len(a)
+    steps = interior_counts(a, b, resolution, weights, wraps)
+    verdicts = np.full(n, VALID, dtype=np.int64)
+    if n == 0:
+        return EdgeCheck(verdicts, 0, 0)
+    delta = difference(a, b, wraps)
+    inv_steps = 1.0 / steps
+    alive = np.ones(n, dtype=bool)  # not yet found invalid
+    checked = np.zeros(n, dtype=np.int64)
+    total = 0
+    depth = levels(steps)
+    for level in range(1, depth + 1):
+        owner, index = bisection_level(steps, level)
+        keep = alive[owner]
+        owner, index = owner[keep], index[keep]
+        if len(owner) == 0:
+            continue
+        # The same arithmetic as edge_points (linspace: i * (1 / m)), so the states and
+        # hence the verdicts are those of a full check.
+        t = index * inv_steps[owner]
+        states = a[owner] + t[:, None] * delta[owner]
+        states = np.where(wraps, wrap_angle(states), states)
+        free = are_free(states)
+        total += len(states)
+        np.add.at(checked, owner, 1)
+        hit = np.unique(owner[~free])
+        alive[hit] = False
+        if abort and len(hit):
+            break
+    else:
+        level = depth
+    verdicts[~alive] = INVALID
+    if abort and level < depth:
+        # Edges still alive with levels left are undecided.
+        pending = alive & (checked < steps - 1)
+        verdicts[pending] = UNKNOWN
+    saved = int(((steps - 1) - checked)[~alive].sum())
+    return EdgeCheck(verdicts, total, saved)
