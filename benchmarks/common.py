@@ -1,0 +1,45 @@
+"""What the benchmark scripts share: one planning run per process, on one core."""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_isolated(script: str, args: list[str], pythonpath: Path | None = None) -> dict[str, object]:
+    """Run ``script --worker ARGS`` in a fresh process pinned to one thread; its last JSON
+    line. ``pythonpath`` puts another hsplan package first (an older engine)."""
+    env = {
+        **os.environ,
+        "NUMBA_NUM_THREADS": "1",
+        "OMP_NUM_THREADS": "1",
+        "OPENBLAS_NUM_THREADS": "1",
+        "HSPLAN_CONFIG_DIR": str(ROOT / "configs"),  # an older package finds configs by it
+    }
+    if pythonpath is not None:
+        env["PYTHONPATH"] = str(pythonpath)
+    command = [sys.executable, script, "--worker", *args]
+    out = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
+    lines = [line for line in out.stdout.splitlines() if line.startswith("{")]
+    if out.returncode != 0 or not lines:
+        raise RuntimeError(f"{' '.join(args)} failed:\n{out.stderr[-2000:]}")
+    record: dict[str, object] = json.loads(lines[-1])
+    expected = str(pythonpath) if pythonpath is not None else str(ROOT / "hsplan")
+    if not str(record.get("package", expected)).startswith(expected):
+        raise RuntimeError(f"the run imported {record['package']}, not {expected}")
+    return record
+
+
+def median(values: list[float]) -> float | None:
+    """The median, None for no values (inf counts: an unsolved run's cost)."""
+    return statistics.median(values) if values else None
+
+
+def fmt(value: float | None, spec: str = ".2f") -> str:
+    return "-" if value is None else format(value, spec)
