@@ -24,6 +24,7 @@ from hsplan.world.collision import CollisionChecker
 from hsplan.world.shapes import build_shape
 
 if TYPE_CHECKING:
+    from hsplan.regions.inverse import InverseReachability
     from hsplan.regions.reachability import ReachabilityMap
 
 #: IK tolerances a goal configuration must meet: 1 mm and 0.01 rad.
@@ -119,6 +120,9 @@ def build_problem(
     lower = np.concatenate([[scene.workspace.x[0], scene.workspace.y[0], -np.pi], robot.arm_lower])
     upper = np.concatenate([[scene.workspace.x[1], scene.workspace.y[1], np.pi], robot.arm_upper])
     predefined = robot.posture(scene.predefined_posture, source=path, field="predefined_posture")
+    # Wrapped like every sampled or interpolated configuration, so that states holding q_pre
+    # hold exactly these values (the checker remembers them; see remember_arm).
+    predefined = np.where(robot.wraps[3:], wrap_angle(predefined), predefined)
 
     start = _start_configuration(scene, robot, lower, upper, path)
     report = checker.report(start)
@@ -240,7 +244,7 @@ def resolve_goal(
             )
         return goal, GoalResolution("explicit", 0, 0, perf_counter() - start, pos, rot)
 
-    from hsplan.regions.grid import BaseGrid, target_in_base
+    from hsplan.regions.grid import BaseGrid
     from hsplan.regions.inverse import inverse_reachability
 
     if reach is None:
@@ -256,24 +260,13 @@ def resolve_goal(
             "give goal.configuration explicitly",
             source=path,
         )
-    ik_calls = 0
+    fallback = robot.posture(scene.predefined_posture)
     for sample in range(1, base_samples + 1):
-        base = inverse.draw(rng, 1)[0]
-        _, row = reach.lookup(target_in_base(base[None], goal_pose))
-        seed_arm = reach.seeds[row[0]] if row[0] >= 0 else robot.posture(scene.predefined_posture)
-        ik_calls += 1
-        result = solve_ik(robot, base, goal_pose, rng, seed_arm=seed_arm, attempts=2)
-        if not result.success:
-            continue
-        q = result.configuration
-        pos, rot = pose_error(robot.ee_pose(q), goal_pose)
-        if (
-            pos <= GOAL_POSITION_TOLERANCE
-            and rot <= GOAL_ORIENTATION_TOLERANCE
-            and checker.is_free(q)
-        ):
+        q = goal_attempt(robot, checker, goal_pose, reach, inverse, rng, fallback)
+        if q is not None:
+            pos, rot = pose_error(robot.ee_pose(q), goal_pose)
             return q, GoalResolution(
-                "reachability", sample, ik_calls, perf_counter() - start, pos, rot
+                "reachability", sample, sample, perf_counter() - start, pos, rot
             )
     raise GoalUnreachableError(
         f"field 'goal': no collision-free configuration reaches the target pose "
@@ -282,3 +275,37 @@ def resolve_goal(
         "the target or the obstacles, or give goal.configuration explicitly",
         source=path,
     )
+
+
+def goal_attempt(
+    robot: RobotModel,
+    checker: CollisionChecker,
+    goal_pose: np.ndarray,
+    reach: ReachabilityMap,
+    inverse: InverseReachability,
+    rng: np.random.Generator,
+    fallback_arm: np.ndarray,
+) -> np.ndarray | None:
+    """One try at a goal configuration: a base pose drawn from the target's inverse
+    reachability, IK seeded with the map's arm sample there (``fallback_arm`` where the map
+    has none), kept if it reaches ``goal_pose`` within 1 mm / 0.01 rad and is collision-free.
+
+    Goal resolution repeats this until it succeeds; multi-goal planners call it during
+    planning, so that every goal configuration is drawn the same way.
+    """
+    from hsplan.regions.grid import target_in_base
+
+    drawn = inverse.draw(rng, 1)
+    if not len(drawn):
+        return None
+    base = drawn[0]
+    _, row = reach.lookup(target_in_base(base[None], goal_pose))
+    seed_arm = reach.seeds[row[0]] if row[0] >= 0 else fallback_arm
+    result = solve_ik(robot, base, goal_pose, rng, seed_arm=seed_arm, attempts=2)
+    if not result.success:
+        return None
+    q = result.configuration
+    pos, rot = pose_error(robot.ee_pose(q), goal_pose)
+    if pos <= GOAL_POSITION_TOLERANCE and rot <= GOAL_ORIENTATION_TOLERANCE and checker.is_free(q):
+        return q
+    return None

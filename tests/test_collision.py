@@ -376,3 +376,23 @@ def test_report_keeps_obstacle_names_with_digits(pr2: RobotModel) -> None:
     report = checker.report(q)
     assert not report.free
     assert ("base_link", "table_leg_1") in report.pairs, report.pairs
+
+
+def test_remembered_arms_keep_the_exact_answer(pr2: RobotModel) -> None:
+    """States whose arm is remembered skip the self pairs: same verdicts, for a self-free
+    arm (tucked, near a shelf) and a self-colliding one."""
+    problem = load_problem(SCENES / "p3_shelf.yaml", robot=pr2)
+    checker = CollisionChecker(pr2, problem.checker.shapes)
+    rng = np.random.default_rng(12)
+    arms = rng.uniform(pr2.arm_lower, pr2.arm_upper, (400, len(pr2.arm_lower)))
+    zero = np.zeros((len(arms), 3))
+    colliding = arms[~np.array([checker.exact_is_free(q) for q in np.hstack([zero, arms])])]
+    assert len(colliding), "some random arm must collide with the robot itself"
+    for arm, self_free in ((pr2.posture("tucked"), True), (colliding[0], False)):
+        qs = _near(pr2, (1.6, 1.0), 0.8, 150, seed=3)
+        qs[:, 3:] = arm
+        assert checker.remember_arm(arm) is self_free
+        exact = _assert_agree(checker, qs, single=40)
+        if not self_free:
+            assert not exact.any()
+    assert len(checker._known_arms) == 2 and checker.remember_arm(pr2.posture("tucked"))

@@ -39,6 +39,14 @@ class LazyPRMParams(PlannerParams):
         default=True,
         description="Drop candidate edges whose base certainly enters an upright solid obstacle.",
     )
+    goals: Literal["single", "multi"] = Field(
+        default="single",
+        description="One goal configuration, or more drawn during planning (Sec. IV-D).",
+    )
+    rho_goal: float = Field(
+        default=0.01, ge=0, le=1, description="multi: share of samples spent on a new goal."
+    )
+    max_goals: int = Field(default=50, ge=1, description="multi: most goal configurations.")
     search: Literal["incremental", "astar"] = Field(
         default="incremental",
         description="Graph search: incremental LPA* repairs the last search; astar starts over.",
@@ -91,4 +99,5 @@ def result_from_outcome(
         verification_resolution=resolution / VERIFY_FACTOR if found else None,
     )
     result._vertex_xy = outcome.vertex_xy
+    result._vertex_tags = outcome.vertex_tags
     return result

@@ -1,4 +1,5 @@
-"""The coupled baseline: LazyPRM* with uniform samples over the full C-space, one goal.
+"""The coupled baseline: LazyPRM* with uniform samples over the full C-space, one goal
+(or, with ``goals: multi``, the multi-goal source of the harmonious planner).
 
 The paper's coupled approach plans in the joint 10-DoF space of base and arm (it used
 BI2RRT*); running it on the same engine as the harmonious planner isolates the sampler.
@@ -6,11 +7,14 @@ BI2RRT*); running it on the same engine as the harmonious planner isolates the s
 
 from __future__ import annotations
 
+from time import perf_counter
+
 import numpy as np
 
 from hsplan.planning.base import LazyPRMParams, Planner, result_from_outcome
-from hsplan.planning.lazyprm import LazyPRMStar
-from hsplan.planning.parts import KNearestConnector, SingleGoal, UniformSampler, k_rrg_default
+from hsplan.planning.goals import goal_source
+from hsplan.planning.lazyprm import LazyPRMStar, warm_up
+from hsplan.planning.parts import KNearestConnector, UniformSampler, k_rrg_default
 from hsplan.planning.result import Budget, PlanResult
 from hsplan.problem import Problem
 
@@ -21,13 +25,17 @@ class CoupledParams(LazyPRMParams):
 
 class CoupledPlanner(Planner):
     name = "coupled"
-    summary = "LazyPRM* with uniform sampling of the full base+arm space and a single goal"
+    summary = "LazyPRM* with uniform sampling of the full base+arm space (one goal, or multi)"
     Params = CoupledParams
 
     def solve(self, problem: Problem, budget: Budget, seed: int) -> PlanResult:
         params = self.params
         assert isinstance(params, CoupledParams)
         k_rrg = params.k_rrg if params.k_rrg is not None else k_rrg_default(problem.robot.dof)
+        warm_up()
+        started = perf_counter()
+        rng = np.random.default_rng(seed)
+        goals = goal_source(problem, params, rng)  # multi: its inverse reachability, on the clock
         engine = LazyPRMStar(
             problem.checker,
             problem.start,
@@ -35,11 +43,11 @@ class CoupledPlanner(Planner):
             problem.wraps,
             UniformSampler(problem.lower, problem.upper, problem.wraps),
             KNearestConnector(problem.weights, problem.wraps, k_rrg, params.max_edge),
-            SingleGoal(problem.goal),
+            goals,
             resolution=params.resolution,
             batch=params.batch,
             search=params.search,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
         )
-        outcome = engine.run(budget, np.random.default_rng(seed))
+        outcome = engine.run(budget, rng, started=started)
         return result_from_outcome(self, problem, budget, seed, outcome, params.resolution)

@@ -66,6 +66,13 @@ class StateChecker(Protocol):
     def are_free(self, qs: np.ndarray) -> np.ndarray: ...
 
 
+def warm_up() -> None:
+    """Compile (or load from numba's cache) every kernel of the engine, once per process."""
+    graph.warm_up()
+    lpastar.warm_up()
+    nn.warm_up()
+
+
 @dataclass
 class EngineOutcome:
     """What the engine found; the planner wraps it into a PlanResult."""
@@ -76,6 +83,7 @@ class EngineOutcome:
     counters: Counters
     initial_time: float | None
     vertex_xy: np.ndarray | None = None  #: base positions of all vertices, for plots
+    vertex_tags: np.ndarray | None = None  #: region tag of every vertex (sampler's tags)
 
 
 class LazyPRMStar:
@@ -99,12 +107,14 @@ class LazyPRMStar:
         batch: int = 32,
         search: str = "incremental",
         edge_filter: EdgeFilter | None = None,
+        start_tag: int = 0,
+        goal_tag: int = 1,
     ) -> None:
         if search not in ("incremental", "astar"):
             raise ValueError(f"search must be 'incremental' or 'astar', not {search!r}")
-        graph.warm_up()
-        lpastar.warm_up()
-        nn.warm_up()
+        warm_up()
+        self.start_tag = start_tag
+        self.goal_tag = goal_tag
         self.checker = checker
         self.start = np.asarray(start, dtype=float)
         self.weights = np.asarray(weights, dtype=float)
@@ -120,6 +130,7 @@ class LazyPRMStar:
         self.lpa = IncrementalSearch(self.roadmap)
         self.sets = Components()
         self._states = GrowingArray(len(start))
+        self._tags = GrowingArray(1)
         self.goal_ids: list[int] = []
         self._fine: set[int] = set()  #: edges confirmed at the finer verification resolution
         self.counters = Counters()
@@ -137,6 +148,7 @@ class LazyPRMStar:
         neighbours = self.connector.add(states, tags, first)
         self.counters.time_nearest += perf_counter() - start
         self._states.extend(states)
+        self._tags.extend(np.asarray(tags, dtype=float)[:, None])
         ids = list(range(first, first + len(states)))
         self.roadmap.add_vertices(len(ids))
         self.sets.add(len(ids))
@@ -187,7 +199,7 @@ class LazyPRMStar:
 
     def _add_goal(self, q: np.ndarray) -> None:
         if self._check_states(q[None])[0]:
-            [v] = self._add_vertices(q[None], np.ones(1, dtype=int))
+            [v] = self._add_vertices(q[None], np.full(1, self.goal_tag))
             self.goal_ids.append(v)
             self.counters.goals = len(self.goal_ids)
             if self.incremental:  # the heuristic changed everywhere: restart the search
@@ -275,34 +287,43 @@ class LazyPRMStar:
 
     # --- the loop -----------------------------------------------------------------------
 
-    def run(self, budget: Budget, rng: np.random.Generator) -> EngineOutcome:
-        t0 = perf_counter()
+    def run(
+        self, budget: Budget, rng: np.random.Generator, started: float | None = None
+    ) -> EngineOutcome:
+        """Plan within ``budget``. ``started`` (a ``perf_counter`` time, default now) is when
+        the planner's clock started: the deadline and every reported time count from it, so
+        that a planner's own preparation (region identification) is inside the budget."""
+        t_engine = perf_counter()
+        t0 = t_engine if started is None else started
         deadline = t0 + budget.time if budget.time is not None else np.inf
         cap = budget.max_samples if budget.max_samples is not None else np.iinfo(np.int64).max
-        self._add_vertices(self.start[None], np.zeros(1, dtype=int))
+        self._add_vertices(self.start[None], np.full(1, self.start_tag))
         for goal in self.goal_source.initial(rng):
             self._add_goal(np.asarray(goal, dtype=float))
         best_cost = np.inf
         best_path: list[int] | None = None
         trace: list[CostPoint] = []
         initial_time: float | None = None
-        rho_goal = self.goal_source.probability
         searched_at = 0
         sampled_at = 0
         search_work = 0
         while self.counters.samples < cap and perf_counter() < deadline:
             n = int(min(self.batch, cap - self.counters.samples))
             start = perf_counter()
+            rho_goal = self.goal_source.probability  # 0 once the source has all its goals
             goal_slots = int((rng.random(n) < rho_goal).sum()) if rho_goal > 0 else 0
             if not self.goal_ids and rho_goal > 0:
                 goal_slots = max(goal_slots, 1)
             qs, tags = self.sampler.sample(rng, n - goal_slots)
             self.counters.time_sampling += perf_counter() - start
             self.counters.samples += n
-            for _ in range(goal_slots):
-                drawn = self.goal_source.draw(rng)
-                if drawn is not None:
-                    self._add_goal(drawn)
+            if goal_slots:
+                start = perf_counter()
+                for _ in range(goal_slots):
+                    drawn = self.goal_source.draw(rng)
+                    if drawn is not None:
+                        self._add_goal(drawn)
+                self.counters.time_goals += perf_counter() - start
             free = self._check_states(qs)
             if free.any():
                 self._add_vertices(qs[free], tags[free])
@@ -326,12 +347,11 @@ class LazyPRMStar:
                         initial_time = now
                     trace.append(CostPoint(time=now, cost=best_cost, samples=self.counters.samples))
         c = self.counters
-        c.time_total = perf_counter() - t0
+        end = perf_counter()
+        c.time_total = end - t0
         c.expansions = self._expansions()
-        c.time_bookkeeping = max(
-            0.0,
-            c.time_total - c.time_collision - c.time_nearest - c.time_search - c.time_sampling,
-        )
+        known = c.time_collision + c.time_nearest + c.time_search + c.time_sampling + c.time_goals
+        c.time_bookkeeping = max(0.0, end - t_engine - known)
         path = self.states[best_path] if best_path is not None else None
         return EngineOutcome(
             path,
@@ -340,4 +360,5 @@ class LazyPRMStar:
             self.counters,
             initial_time,
             self.states[:, :2].copy(),
+            self._tags.view()[:, 0].astype(np.int64),
         )

@@ -33,6 +33,8 @@ from numba import njit
 from hsplan.planning.graph import Roadmap, _grown, path_to
 
 INF = np.inf
+#: Relative tolerance under which two keys' first components tie.
+TIE = 1e-9
 
 
 @cache
@@ -75,6 +77,7 @@ class IncrementalSearch:
         self.goals = np.zeros(0, dtype=np.int64)
         self.size = np.zeros(1, dtype=np.int64)  #: heap size, in an array the kernels update
         self.expansions = 0  #: vertices expanded over the search's life
+        self.restarts = 0  #: fresh searches after a broken parent chain (expected: none)
 
     def add_vertices(self, h: np.ndarray) -> None:
         """Append vertices ``n .. n + len(h) - 1`` with heuristic values ``h``."""
@@ -153,14 +156,19 @@ class IncrementalSearch:
         (vertices, edges, cost), or None."""
         if len(self.goals) == 0:
             return None
-        goal, expanded = _compute(self._state(), self.goals, self.is_goal, bound)
-        self.expansions += expanded
-        if goal < 0:
-            return None
-        vertices, edges = path_to(self.roadmap._to, self.parent[: self.n], goal, self.start)
-        if len(vertices) == 0:  # cannot happen with positive edge costs; never guess
-            raise RuntimeError("LPA*: the parent chain does not lead back to the start")
-        return vertices.tolist(), edges.tolist(), float(self.g[goal])
+        for _ in range(2):
+            goal, expanded = _compute(self._state(), self.goals, self.is_goal, bound)
+            self.expansions += expanded
+            if goal < 0:
+                return None
+            vertices, edges = path_to(self.roadmap._to, self.parent[: self.n], goal, self.start)
+            if len(vertices):
+                return vertices.tolist(), edges.tolist(), float(self.g[goal])
+            # A broken parent chain would mean an inconsistent vertex on the path (rounding
+            # beyond TIE): search afresh rather than guess.
+            self.restarts += 1
+            self._reset()
+        raise RuntimeError("LPA*: no parent chain to the start even after a fresh search")
 
 
 # --- kernels ----------------------------------------------------------------------------------
@@ -338,8 +346,14 @@ def _compute(state, goals, is_goal, bound):
             break
         u = heap[0]
         if goal >= 0:
+            # The goal's key (g, g) is at most the top key. First components within rounding
+            # of each other count as a tie: where the heuristic is exact along an edge into
+            # the goal, f of its predecessor equals g of the goal up to an ulp, and the
+            # predecessor (second component smaller) must be expanded first.
             gv = g[goal]
-            if gv < k1[u] or (gv == k1[u] and gv <= k2[u]):
+            if gv < k1[u] - TIE * (1.0 + gv) or (
+                abs(gv - k1[u]) <= TIE * (1.0 + gv) and gv <= k2[u]
+            ):
                 break
         if k1[u] >= bound:
             return -1, expanded

@@ -17,9 +17,11 @@ from hsplan.config.loading import config_dir, load_yaml_mapping
 from hsplan.errors import ConfigError, UnknownNameError
 from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.coupled import CoupledPlanner
+from hsplan.planning.harmonious import HarmoniousPlanner
 
+_REGISTERED: tuple[type[Planner], ...] = (CoupledPlanner, HarmoniousPlanner)
 PLANNERS: dict[str, type[Planner]] = {
-    planner.name: planner for planner in sorted([CoupledPlanner], key=lambda p: p.name)
+    planner.name: planner for planner in sorted(_REGISTERED, key=lambda p: p.name)
 }
 
 

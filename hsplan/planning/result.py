@@ -61,18 +61,22 @@ class Counters(BaseModel):
     time_nearest: float = 0.0
     time_collision: float = 0.0
     time_search: float = 0.0
+    time_goals: float = 0.0  #: drawing goal configurations during planning (IK)
+    time_regions: float = 0.0  #: region identification, inside the planner's clock
     time_bookkeeping: float = 0.0  #: the rest: roadmap growth, edge costs, heuristic values
-    time_total: float = 0.0
+    time_total: float = 0.0  #: everything, from the planner's start (regions included)
 
     def shares(self) -> dict[str, float]:
         """Share of ``time_total`` [0, 1] in collision checking, nearest neighbours, search,
-        sampling and bookkeeping."""
+        sampling, goal drawing, region identification and bookkeeping."""
         total = max(self.time_total, 1e-12)
         return {
             "collision": self.time_collision / total,
             "nearest": self.time_nearest / total,
             "search": self.time_search / total,
             "sampling": self.time_sampling / total,
+            "goals": self.time_goals / total,
+            "regions": self.time_regions / total,
             "bookkeeping": self.time_bookkeeping / total,
         }
 
@@ -92,6 +96,18 @@ class PlanPath(BaseModel):
     waypoints: list[list[float]]
 
 
+class RegionStats(BaseModel):
+    """How a region-guided planner (harmonious) saw the scene."""
+
+    source: str  #: "computed", or the regions file used
+    time: float  #: region identification [s], inside the planning clock
+    manipulation_cells: int  #: cells of R_m
+    base_cells: int  #: cells of R_b
+    manipulation_mass: float  #: the harmonious PMF's probability of R_m (Eq. 2)
+    vertices_manipulation: int  #: roadmap vertices tagged R_m
+    vertices_base: int  #: roadmap vertices tagged R_b
+
+
 class PlanResult(BaseModel):
     """Everything ``hsplan plan`` writes."""
 
@@ -109,5 +125,8 @@ class PlanResult(BaseModel):
     counters: Counters = Field(default_factory=Counters)
     path: PlanPath | None = None
     verification_resolution: float | None = None  #: resolution of the final path re-check
-    #: Base positions (n, 2) of the roadmap's vertices, for plots; not serialised.
+    regions: RegionStats | None = None  #: region-guided planners only
+    #: Base positions (n, 2) and region tags (n,) of the roadmap's vertices, for plots; not
+    #: serialised.
     _vertex_xy: Any = PrivateAttr(default=None)
+    _vertex_tags: Any = PrivateAttr(default=None)

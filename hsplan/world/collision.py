@@ -20,7 +20,9 @@ The filter, in the order it runs:
 
 Self pairs between bodies that never move relative to each other (torso, head and left arm
 locked onto the base) are checked once, when the checker is built, and stay in the exact
-check. :meth:`CollisionChecker.are_free` runs the filter in numpy over chunks of states;
+check. Self pairs depend on the arm joints alone (every body moves with the base), so an arm
+configuration can be remembered (:meth:`CollisionChecker.remember_arm`): states holding exactly
+that arm then skip the self pairs, whose verdict was decided once. :meth:`CollisionChecker.are_free` runs the filter in numpy over chunks of states;
 :meth:`CollisionChecker.is_free` has its own one-state path, since numpy's cost per call
 (about a microsecond, whatever the size) would dominate there.
 """
@@ -189,6 +191,8 @@ class CollisionChecker:
         self._reach_grid = self._build_reach_grid()
         self._continuous_list = self._continuous.tolist()
         self._build_single_layout()
+        #: Arm configurations whose self-collision verdict is known (see remember_arm).
+        self._known_arms: list[tuple[list[float], bool]] = []
 
     # --- public API -----------------------------------------------------------------------
 
@@ -223,6 +227,44 @@ class CollisionChecker:
         """Self pairs answered by certified one-joint tables."""
         return sum(len(pairs) for pairs, _ in self._tables.values())
 
+    def remember_arm(self, arm: np.ndarray) -> bool:
+        """Decide once whether the arm configuration ``arm`` collides with the robot itself.
+
+        Every robot body moves with the base, so the self pairs' verdict depends on the arm
+        joints alone. From now on, states whose arm equals ``arm`` exactly (a harmonious
+        sampler's R_b samples and the edges between them, all at the predefined posture)
+        skip the self pairs and check the obstacle pairs only. A tucked arm lies so close to
+        the body that the sphere filter hands some 20-40 self pairs per state to coal; this
+        is what keeps those states as cheap as any other. Returns whether it is self-free.
+        """
+        values = np.asarray(arm, dtype=float).tolist()
+        for known, free in self._known_arms:
+            if known == values:
+                return free
+        q = np.concatenate([np.zeros(3), np.asarray(arm, dtype=float)])
+        model, data, gm, gd = self.robot.pin_model, self.data, self.geom_model, self.geom_data
+        pin.updateGeometryPlacements(model, data, gm, gd, self.robot.to_pin(q))
+        free = not any(pin.computeCollision(gm, gd, k) for k in range(self._self_count))
+        self._known_arms.append((values, free))
+        return free
+
+    def _known_arm(self, arm: list[float]) -> bool | None:
+        for known, free in self._known_arms:
+            if known == arm:
+                return free
+        return None
+
+    def _known_rows(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows of ``qs`` whose arm is remembered: (known mask, self-free mask)."""
+        known = np.zeros(len(qs), dtype=bool)
+        self_free = np.ones(len(qs), dtype=bool)
+        for arm, free in self._known_arms:
+            rows = np.all(qs[:, 3:] == np.asarray(arm), axis=1)
+            known |= rows
+            if not free:
+                self_free &= ~rows
+        return known, self_free
+
     def is_free(self, q: np.ndarray) -> bool:
         """Whether one configuration is collision-free (fast path, same answer as exact)."""
         start = perf_counter()
@@ -244,7 +286,13 @@ class CollisionChecker:
             for lo in range(0, len(qs), _CHUNK):
                 chunk = qs[lo : lo + _CHUNK]
                 states, pairs = self._suspects(chunk, self.robot.joint_placements(chunk))
+                known, self_free = self._known_rows(chunk)
+                if known.any():  # remembered arms: their self pairs are decided already
+                    keep = ~(known[states] & (pairs < self._self_count))
+                    keep &= self_free[states]
+                    states, pairs = states[keep], pairs[keep]
                 free[lo : lo + _CHUNK] = self._resolve(states, pairs, self.to_pin_batch(chunk))
+                free[lo : lo + _CHUNK] &= self_free
         self.stats.states += len(qs)
         self.stats.time += perf_counter() - start
         return free
@@ -257,6 +305,9 @@ class CollisionChecker:
         and a handful of numpy calls for the sphere pairs.
         """
         values = np.asarray(q, dtype=float).tolist()
+        remembered = self._known_arm(values[3:]) if self._known_arms else None
+        if remembered is False:
+            return False
         x, y, theta = values[0], values[1], values[2]
         cos_t, sin_t = math.cos(theta), math.sin(theta)
         q_pin = [x, y, cos_t, sin_t]
@@ -270,7 +321,7 @@ class CollisionChecker:
 
         # Self pairs in certified tables: the cell's list of pairs not certified free.
         suspects: list[int] = []
-        for axes, patterns, pattern_of, outside in self._single_tables:
+        for axes, patterns, pattern_of, outside in () if remembered else self._single_tables:
             flat = 0
             for arm_index, lower, scale, cells, continuous in axes:
                 value = values[3 + arm_index]
@@ -288,7 +339,7 @@ class CollisionChecker:
         oMi = data.oMi
         frames = np.array([oMi[j].homogeneous for j in self._single_joints])
         world = np.matmul(frames, self._single_local).ravel()
-        if len(self._self_pairs):
+        if len(self._self_pairs) and not remembered:
             delta = world.take(self._single_a) - world.take(self._single_b)  # (3, sphere pairs)
             delta *= delta
             near = np.flatnonzero(delta.sum(axis=0) <= self._self_reach2)

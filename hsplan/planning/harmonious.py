@@ -1,0 +1,166 @@
+"""The harmonious planner (Kang, Kim and Yoon, IROS 2019; Alg. 1): LazyPRM* with harmonious
+sampling, region-specific k-NN and multiple goal configurations.
+
+It assembles the engine from :mod:`hsplan.planning.harmonious_parts` and the manipulation
+regions of :mod:`hsplan.regions`. Region identification (inverse reachability, GVG, narrow
+passages) runs on the planner's clock, as in the paper: the budget and every reported time
+include it, and the result reports it separately (``counters.time_regions``). A regions file
+from ``hsplan regions SCENE --out`` may be given (``regions=FILE``) to skip that step.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from time import perf_counter
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from hsplan.errors import ConfigError
+from hsplan.planning.base import LazyPRMParams, Planner, result_from_outcome
+from hsplan.planning.goals import goal_source
+from hsplan.planning.harmonious_parts import TAG_MANIPULATION, HarmoniousSampler, make_connector
+from hsplan.planning.lazyprm import LazyPRMStar, warm_up
+from hsplan.planning.parts import k_rrg_default
+from hsplan.planning.result import Budget, PlanResult, RegionStats
+from hsplan.problem import Problem
+from hsplan.regions.inverse import InverseReachability
+from hsplan.regions.reachability import load_or_build
+from hsplan.regions.regions import ManipulationRegions, RegionParams, compute_regions, load_regions
+
+
+class HarmoniousParams(LazyPRMParams):
+    """Parameters of the harmonious planner (Sec. IV) and of its region identification."""
+
+    rho_sample: float = Field(
+        default=0.8, ge=0, le=1, description="Share of samples from the harmonious sampler."
+    )
+    goals: Literal["single", "multi"] = Field(
+        default="multi",
+        description="One goal configuration, or more drawn during planning (Sec. IV-D).",
+    )
+    knn: Literal["region", "original"] = Field(
+        default="region", description="Region-specific k-NN (Sec. IV-C) or plain k-NN."
+    )
+    volume_scale: float = Field(
+        default=1.0, gt=0, description="Multiplies the R_m cells' hyper-volume (Eq. 1)."
+    )
+    regions: str | None = Field(
+        default=None, description="A regions file (hsplan regions --out) instead of computing."
+    )
+    region_resolution: float = Field(default=0.1, gt=0, description="Base grid cell [m].")
+    region_theta_resolution: float = Field(
+        default=float(np.pi / 6), gt=0, description="Base grid heading cell [rad]."
+    )
+    region_floor_resolution: float = Field(default=0.05, gt=0, description="GVG floor cell [m].")
+    region_probes: int = Field(default=8, gt=0, description="Base poses looked up per cell.")
+    region_headings: int = Field(default=2, gt=0, description="Headings tried along the GVG.")
+
+
+class HarmoniousPlanner(Planner):
+    name = "harmonious"
+    summary = (
+        "LazyPRM* with harmonious sampling of R_m / R_b, region-specific k-NN and multiple "
+        "goals (the paper's method)"
+    )
+    Params = HarmoniousParams
+
+    def solve(self, problem: Problem, budget: Budget, seed: int) -> PlanResult:
+        params = self.params
+        assert isinstance(params, HarmoniousParams)
+        warm_up()  # compiled kernels load before the clock starts, as for every planner
+        started = perf_counter()
+        # R_b samples all hold the arm at q_pre: decide its self collisions once.
+        problem.checker.remember_arm(problem.predefined)
+        reach, _, _ = load_or_build(problem.robot)
+        if params.regions is not None:
+            regions = _regions_file(Path(params.regions), problem, params)
+            inverse = InverseReachability(
+                regions.grid, regions.scores, np.zeros(regions.grid.shape, dtype=bool)
+            )
+        else:
+            regions = compute_regions(
+                problem,
+                reach,
+                RegionParams(
+                    resolution=params.region_resolution,
+                    theta_resolution=params.region_theta_resolution,
+                    floor_resolution=params.region_floor_resolution,
+                    probes=params.region_probes,
+                    headings=params.region_headings,
+                    seed=seed,
+                ),
+            )
+            assert regions.inverse is not None
+            inverse = regions.inverse
+        time_regions = perf_counter() - started
+        sampler = HarmoniousSampler(
+            regions.grid,
+            regions.manipulation,
+            problem.lower,
+            problem.upper,
+            problem.weights,
+            problem.wraps,
+            problem.predefined,
+            rho_sample=params.rho_sample,
+            volume_scale=params.volume_scale,
+        )
+        k_rrg = params.k_rrg if params.k_rrg is not None else k_rrg_default(problem.robot.dof)
+        rng = np.random.default_rng(seed)
+        goals = goal_source(problem, params, rng, inverse, reach)
+        engine = LazyPRMStar(
+            problem.checker,
+            problem.start,
+            problem.weights,
+            problem.wraps,
+            sampler,
+            make_connector(params.knn, problem.weights, problem.wraps, k_rrg, params.max_edge),
+            goals,
+            resolution=params.resolution,
+            batch=params.batch,
+            search=params.search,
+            edge_filter=problem.checker.solid_floor if params.floor_filter else None,
+            start_tag=int(sampler.tags(problem.start[None])[0]),
+        )
+        outcome = engine.run(budget, rng, started=started)
+        outcome.counters.time_regions = time_regions
+        tags = outcome.vertex_tags
+        in_m = int((tags == TAG_MANIPULATION).sum()) if tags is not None else 0
+        stats = RegionStats(
+            source=str(params.regions) if params.regions is not None else "computed",
+            time=time_regions,
+            manipulation_cells=int(regions.manipulation.sum()),
+            base_cells=int(regions.manipulation.size - regions.manipulation.sum()),
+            manipulation_mass=sampler.manipulation_mass,
+            vertices_manipulation=in_m,
+            vertices_base=(len(tags) - in_m) if tags is not None else 0,
+        )
+        result = result_from_outcome(self, problem, budget, seed, outcome, params.resolution)
+        return result.model_copy(update={"regions": stats})
+
+
+def _regions_file(path: Path, problem: Problem, params: HarmoniousParams) -> ManipulationRegions:
+    """A regions file for this scene and grid; an error naming the mismatch otherwise."""
+    regions = load_regions(path)
+    if regions.scene != problem.name:
+        raise ConfigError(
+            f"--set regions: the file holds the regions of scene '{regions.scene}', not "
+            f"'{problem.name}'",
+            source=path,
+        )
+    ws = problem.scene.workspace
+    grid = regions.grid
+    if (grid.x0, grid.y0) != (ws.x[0], ws.y[0]) or not np.isclose(
+        grid.resolution, params.region_resolution
+    ):
+        raise ConfigError(
+            "--set regions: the file's grid does not cover this scene's workspace at "
+            f"region_resolution {params.region_resolution:g}",
+            source=path,
+        )
+    if not np.allclose(regions.target, problem.goal_pose, atol=1e-9):
+        raise ConfigError(
+            "--set regions: the file was computed for another target pose", source=path
+        )
+    return regions

@@ -1,0 +1,188 @@
+"""The parts of the harmonious planner (Sec. IV-B to IV-D): sampler, region-specific k-NN and
+the multi-goal source, each a drop-in part of the LazyPRM* engine.
+
+**Harmonious sampler** (Alg. 2, Eqs. 1-2). The base grid R is split into the manipulation
+regions R_m and the base regions R_b. A cell's sampling space is (x, y, theta) inside the cell,
+plus every arm joint over its limits in an R_m cell; its weighted hyper-volume is Eq. 1,
+``nu = prod_d w_d (q_d^max - q_d^min)`` over that space, and the PMF over cells is
+``nu / sum(nu)`` (Eq. 2). All cells share the (x, y, theta) factor, so an R_m cell weighs
+``prod_arm w_j (q_j^max - q_j^min)`` (about 190 for the PR2) times an R_b cell; ``volume_scale``
+multiplies it (the paper's ablation). With probability ``rho_sample`` a sample draws a cell by
+inverse transform sampling (cumulative sums + searchsorted), a base pose uniformly inside it,
+the arm uniformly within its limits in R_m or the predefined posture q_pre in R_b; otherwise it
+is uniform over the whole space (probabilistic completeness and asymptotic optimality). Every
+sample carries the region of its base cell as its tag.
+
+**Region-specific k-NN** (Sec. IV-C). A sample tagged R_m connects to its k nearest among the
+R_m vertices and its k nearest among the R_b vertices; an R_b sample to its k nearest among all
+(computed exactly as the merge of both sets' k nearest). ``knn="original"`` is plain k-NN.
+
+The multi-goal source of Sec. IV-D is an engine part of its own (:mod:`hsplan.planning.goals`),
+shared with the coupled planner.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hsplan.planning.arrays import GrowingArray
+from hsplan.planning.nn import NearestNeighbors
+from hsplan.planning.parts import KNearestConnector, k_for
+from hsplan.regions.grid import BaseGrid
+from hsplan.robot.metric import wrap_angle
+
+#: Region tags of samples.
+TAG_BASE, TAG_MANIPULATION = 0, 1
+
+
+def cell_volumes(
+    manipulation: np.ndarray,
+    grid: BaseGrid,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    weights: np.ndarray,
+    wraps: np.ndarray,
+    volume_scale: float = 1.0,
+) -> np.ndarray:
+    """Eq. 1: the weighted hyper-volume of each cell's sampling space (nx, ny, nt).
+
+    ``lower``/``upper``/``weights``/``wraps`` are over (x, y, theta, arm...); a wrapping arm
+    joint spans 2 pi.
+    """
+    base = weights[0] * grid.resolution * weights[1] * grid.resolution
+    base *= weights[2] * grid.theta_resolution
+    span = np.where(wraps[3:], 2 * np.pi, upper[3:] - lower[3:])
+    arm = float(np.prod(weights[3:] * span))
+    return base * np.where(manipulation, arm * volume_scale, 1.0)
+
+
+class HarmoniousSampler:
+    """Alg. 2 over the base grid (see the module docstring)."""
+
+    def __init__(
+        self,
+        grid: BaseGrid,
+        manipulation: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        weights: np.ndarray,
+        wraps: np.ndarray,
+        predefined: np.ndarray,
+        *,
+        rho_sample: float = 0.8,
+        volume_scale: float = 1.0,
+    ) -> None:
+        self.grid = grid
+        self.manipulation = np.asarray(manipulation, dtype=bool)
+        self.lower = np.asarray(lower, dtype=float)
+        self.upper = np.asarray(upper, dtype=float)
+        self.wraps = np.asarray(wraps, dtype=bool)
+        self.predefined = np.asarray(predefined, dtype=float)
+        self.rho_sample = rho_sample
+        volumes = cell_volumes(
+            self.manipulation, grid, self.lower, self.upper, weights, self.wraps, volume_scale
+        ).ravel()
+        self.pmf = volumes / volumes.sum()  #: Eq. 2, over the flattened grid
+        self._cdf = np.cumsum(volumes)
+
+    @property
+    def manipulation_mass(self) -> float:
+        """The PMF's total probability of R_m cells."""
+        return float(self.pmf[self.manipulation.ravel()].sum())
+
+    def tags(self, qs: np.ndarray) -> np.ndarray:
+        """The region of each configuration's base cell: TAG_MANIPULATION or TAG_BASE."""
+        cells = self.grid.cell_of(qs[:, :3])
+        inside = self.manipulation[cells[:, 0], cells[:, 1], cells[:, 2]]
+        return np.where(inside, TAG_MANIPULATION, TAG_BASE)
+
+    def draw_cells(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """Flat indices of n cells drawn from the PMF (inverse transform sampling)."""
+        picks = np.searchsorted(self._cdf, rng.random(n) * self._cdf[-1], side="right")
+        return np.minimum(picks, len(self._cdf) - 1)
+
+    def sample(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+        harmonious = rng.random(n) < self.rho_sample
+        k = int(harmonious.sum())
+        qs = np.empty((n, len(self.lower)))
+        flat = self.draw_cells(rng, k)
+        cells = np.column_stack(np.unravel_index(flat, self.grid.shape))
+        base = self.grid.sample_in(cells, rng)
+        base[:, :2] = np.clip(base[:, :2], self.lower[:2], self.upper[:2])
+        in_m = self.manipulation.ravel()[flat]
+        arm = np.tile(self.predefined, (k, 1))
+        arm[in_m] = rng.uniform(self.lower[3:], self.upper[3:], (int(in_m.sum()), len(arm[0])))
+        qs[harmonious] = np.hstack([base, arm])
+        qs[~harmonious] = rng.uniform(self.lower, self.upper, (n - k, len(self.lower)))
+        qs[:, self.wraps] = wrap_angle(qs[:, self.wraps])
+        return qs, self.tags(qs)
+
+
+class RegionConnector:
+    """Region-specific k-NN (Sec. IV-C): two neighbour sets, R_m and R_b vertices."""
+
+    def __init__(
+        self, weights: np.ndarray, wraps: np.ndarray, k_rrg: float, max_edge: float | None = None
+    ) -> None:
+        self.sets = {
+            TAG_MANIPULATION: NearestNeighbors(weights, wraps),
+            TAG_BASE: NearestNeighbors(weights, wraps),
+        }
+        self.ids = {TAG_MANIPULATION: GrowingArray(1), TAG_BASE: GrowingArray(1)}
+        self.k_rrg = k_rrg
+        self.radius = np.inf if max_edge is None else float(max_edge)
+        self.count = 0
+
+    def _query(self, tag: int, qs: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Global indices and distances (m, k) of the k nearest in one set (-1 / inf pads)."""
+        nn = self.sets[tag]
+        if len(nn) == 0 or len(qs) == 0:
+            return np.full((len(qs), k), -1), np.full((len(qs), k), np.inf)
+        idx, dist = nn.k_nearest(qs, k, self.radius)
+        ids = self.ids[tag].view()[:, 0].astype(np.int64)
+        found = np.where(idx >= 0, ids[np.maximum(idx, 0)], -1)
+        pad = k - found.shape[1]
+        if pad > 0:
+            found = np.hstack([found, np.full((len(qs), pad), -1)])
+            dist = np.hstack([dist, np.full((len(qs), pad), np.inf)])
+        return found, dist
+
+    def add(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> list[np.ndarray]:
+        tags = np.asarray(tags)
+        m_rows = tags == TAG_MANIPULATION
+        ids = np.arange(first_index, first_index + len(states), dtype=float)[:, None]
+        for tag, rows in ((TAG_MANIPULATION, m_rows), (TAG_BASE, ~m_rows)):
+            if rows.any():
+                self.sets[tag].add(states[rows])
+                self.ids[tag].extend(ids[rows])
+        self.count += len(states)
+        k = k_for(self.count, self.k_rrg)
+        out: list[np.ndarray] = [np.zeros(0, dtype=np.int64)] * len(states)
+        # R_m samples: k + 1 nearest R_m vertices (one is itself) and k nearest R_b vertices.
+        rows = np.flatnonzero(m_rows)
+        if len(rows):
+            own, _ = self._query(TAG_MANIPULATION, states[rows], k + 1)
+            other, _ = self._query(TAG_BASE, states[rows], k)
+            both = np.hstack([own, other])
+            for r, row in zip(rows, both, strict=True):
+                out[r] = row[row >= 0]
+        # R_b samples: the k + 1 nearest of all, merged from both sets by (distance, index).
+        rows = np.flatnonzero(~m_rows)
+        if len(rows):
+            i_m, d_m = self._query(TAG_MANIPULATION, states[rows], k + 1)
+            i_b, d_b = self._query(TAG_BASE, states[rows], k + 1)
+            idx, dist = np.hstack([i_m, i_b]), np.hstack([d_m, d_b])
+            order = np.lexsort((np.where(idx >= 0, idx, np.iinfo(np.int64).max), dist), axis=1)
+            best = np.take_along_axis(idx, order, axis=1)[:, : k + 1]
+            for r, row in zip(rows, best, strict=True):
+                out[r] = row[row >= 0]
+        return out
+
+
+def make_connector(
+    knn: str, weights: np.ndarray, wraps: np.ndarray, k_rrg: float, max_edge: float | None
+) -> KNearestConnector | RegionConnector:
+    """``region`` (Sec. IV-C) or ``original`` (plain k-NN) neighbour selection."""
+    if knn == "original":
+        return KNearestConnector(weights, wraps, k_rrg, max_edge)
+    return RegionConnector(weights, wraps, k_rrg, max_edge)
