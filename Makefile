@@ -16,7 +16,7 @@ venv: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/hsplan validate scenes/*.yaml
-	$(BIN)/hsplan plan scenes/p1_table.yaml --planner coupled --time 10 --plot results/p1_table-coupled-0.png
+	$(BIN)/hsplan plan scenes/p1_table.yaml --planner harmonious --time 10 --plot results/p1_table-harmonious-0.png
 
 lint: $(STAMP)
 	$(BIN)/ruff check hsplan tests benchmarks

@@ -60,7 +60,16 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
     ws = problem.scene.workspace
     fig, ax = _room_figure(problem)
     xy = result._vertex_xy
-    if xy is not None and len(xy):
+    tags = result._vertex_tags
+    if result.regions is not None and xy is not None and tags is not None and len(xy):
+        # A region-guided planner: vertices coloured by region, as the paper's Fig. 4.
+        rng = np.random.default_rng(0)  # thins the scatter only; the plan is not touched
+        for tag, colour, label in ((0, "tab:cyan", "R_b vertices"), (1, "tab:red", "R_m vertices")):
+            points = xy[tags == tag]
+            if len(points) > 12000:
+                points = points[rng.choice(len(points), 12000, replace=False)]
+            ax.scatter(points[:, 0], points[:, 1], s=2, color=colour, alpha=0.35, lw=0, label=label)
+    elif xy is not None and len(xy):
         bins = [np.arange(ws.x[0], ws.x[1] + cell, cell), np.arange(ws.y[0], ws.y[1] + cell, cell)]
         density, xe, ye = np.histogram2d(xy[:, 0], xy[:, 1], bins=bins)
         image = ax.imshow(

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from hsplan.planning import edges
+from hsplan.robot.metric import edge_points
 from tests.scene_checks import scene_problem
 
 
@@ -50,3 +51,18 @@ def test_blocked_edges_are_invalid_edges() -> None:
         problem.checker.are_free, a[blocked], b[blocked], 0.01, problem.weights, problem.wraps
     )
     assert (check.verdicts == edges.INVALID).all(), "a blocked edge passed the full check"
+
+
+def test_edges_starting_off_the_raster_are_filtered() -> None:
+    """Found in review: an edge starting off the floor raster (which covers only the solid
+    obstacles, padded) was never filtered. Here it runs through problem 2's crate."""
+    problem = scene_problem("p2_table_obstacles")
+    floor = problem.checker.solid_floor
+    a = np.concatenate([[-2.4, -1.55, 0.0], problem.predefined])
+    b = np.concatenate([[0.8, -1.55, 0.0], problem.predefined])
+    assert a[0] < floor.x0, "the edge must start off the raster"
+    steps = edges.interior_counts(a[None], b[None], 0.01, problem.weights, problem.wraps)
+    states = edge_points(a, b, 0.01, problem.weights, problem.wraps)[1:-1]
+    direct = floor.certainly_colliding(states[4::5, :3])
+    assert direct.any(), "the crate must be a certain collision somewhere on the edge"
+    assert floor.blocked_edges(a[None], b[None], steps, 5)[0]

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy import stats
 
+from hsplan.errors import ConfigError
 from hsplan.planning import Budget, plan
 from hsplan.planning.goals import MultiGoal
 from hsplan.planning.harmonious_parts import (
@@ -19,7 +22,7 @@ from hsplan.planning.lazyprm import LazyPRMStar
 from hsplan.planning.parts import k_for
 from hsplan.regions.grid import BaseGrid
 from hsplan.regions.reachability import load_or_build
-from hsplan.regions.regions import compute_regions
+from hsplan.regions.regions import compute_regions, save_regions
 from hsplan.robot.ik import pose_error
 from hsplan.robot.metric import distance
 from tests.scene_checks import scene_problem
@@ -193,3 +196,19 @@ def test_variants_plan(overrides: dict[str, object]) -> None:
     assert result.status.value == "SUCCESS", f"{overrides}: {result.message}"
     if overrides.get("goals") == "single":
         assert result.counters.goals == 1
+
+
+def test_a_regions_file_skips_identification(tmp_path: Path) -> None:
+    problem = scene_problem("p1_table")
+    reach, _, _ = load_or_build(problem.robot)
+    path = save_regions(compute_regions(problem, reach), tmp_path / "p1-regions.npz")
+    result = plan(
+        problem, "harmonious", Budget(max_samples=800), seed=2, overrides={"regions": str(path)}
+    )
+    assert result.status.value == "SUCCESS", result.message
+    assert result.regions is not None and result.regions.source == str(path)
+    other = save_regions(
+        compute_regions(scene_problem("p6_narrow_passage"), reach), tmp_path / "p6.npz"
+    )
+    with pytest.raises(ConfigError, match="p6_narrow_passage"):
+        plan(problem, "harmonious", Budget(max_samples=100), overrides={"regions": str(other)})

@@ -127,3 +127,23 @@ def test_unreachable_goal_and_start_as_goal() -> None:
     assert search.shortest_path() is None
     search.set_goals(np.array([0]), np.zeros(3))
     assert search.shortest_path() == ([0], [], 0.0)
+
+
+def test_a_goal_made_consistent_by_a_neighbour_is_found() -> None:
+    """Found in review: a goal can turn consistent while a neighbour is expanded, without
+    being expanded itself; the search must still return it, as a fresh A* does."""
+    graph = Roadmap()
+    graph.add_vertices(4)
+    search = IncrementalSearch(graph)
+    search.add_vertices(np.zeros(4))
+    # Edges (high, low): 0-1 cost 1, 1-3 cost 4, 0-2 cost 1; the goal is 3.
+    search.edges_added(
+        graph.connect(np.array([1, 3, 2]), np.array([0, 1, 0]), np.ones(3) * [1, 4, 1])
+    )
+    search.set_goals(np.array([3]), np.zeros(4))
+    assert search.shortest_path() == ([0, 1, 3], [0, 1], 5.0)
+    search.edges_added(graph.connect(np.array([3]), np.array([2]), np.array([1.0])))
+    graph.remove_edge(2)
+    search.edge_removed(2)
+    fresh = graph.shortest_path(0, np.array([False, False, False, True]), np.zeros(4))
+    assert search.shortest_path() == fresh == ([0, 1, 3], [0, 1], 5.0)

@@ -427,9 +427,19 @@ def _print_plan(result: Any, target: Path, plot: Path | None) -> None:
         f"nearest neighbours {c.time_nearest:.2f} s ({shares['nearest']:.0%}), "
         f"search {c.time_search:.2f} s ({shares['search']:.0%}), "
         f"sampling {c.time_sampling:.2f} s ({shares['sampling']:.0%}), "
+        f"goals {c.time_goals:.2f} s ({shares['goals']:.0%}), "
+        f"setup {c.time_setup:.2f} s ({shares['setup']:.0%}), "
         f"bookkeeping {c.time_bookkeeping:.2f} s ({shares['bookkeeping']:.0%})",
         markup=False,
     )
+    if result.regions is not None:
+        r = result.regions
+        out.print(
+            f"  regions ({r.source}): {r.time:.2f} s on the planning clock, R_m {r.manipulation_cells} "
+            f"of {r.manipulation_cells + r.base_cells} cells (PMF mass {r.manipulation_mass:.2f}); "
+            f"vertices R_m {r.vertices_manipulation}, R_b {r.vertices_base}; {c.goals} goals",
+            markup=False,
+        )
     out.print(f"  result: {target}" + (f", plot: {plot}" if plot else ""), markup=False)
 
 

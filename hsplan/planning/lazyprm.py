@@ -317,13 +317,12 @@ class LazyPRMStar:
             qs, tags = self.sampler.sample(rng, n - goal_slots)
             self.counters.time_sampling += perf_counter() - start
             self.counters.samples += n
-            if goal_slots:
+            for _ in range(goal_slots):
                 start = perf_counter()
-                for _ in range(goal_slots):
-                    drawn = self.goal_source.draw(rng)
-                    if drawn is not None:
-                        self._add_goal(drawn)
+                drawn = self.goal_source.draw(rng)
                 self.counters.time_goals += perf_counter() - start
+                if drawn is not None:
+                    self._add_goal(drawn)
             free = self._check_states(qs)
             if free.any():
                 self._add_vertices(qs[free], tags[free])
@@ -349,6 +348,7 @@ class LazyPRMStar:
         c = self.counters
         end = perf_counter()
         c.time_total = end - t0
+        c.time_setup = t_engine - t0
         c.expansions = self._expansions()
         known = c.time_collision + c.time_nearest + c.time_search + c.time_sampling + c.time_goals
         c.time_bookkeeping = max(0.0, end - t_engine - known)

@@ -356,7 +356,7 @@ def _compute(state, goals, is_goal, bound):
             ):
                 break
         if k1[u] >= bound:
-            return -1, expanded
+            return -1, expanded  # a consistent goal below the bound would have stopped us
         expanded += 1
         if g[u] > rhs[u]:
             g[u] = rhs[u]
@@ -375,8 +375,10 @@ def _compute(state, goals, is_goal, bound):
                 if parent[v] == h:
                     _update(state, v)
                 h = following[h]
-        if is_goal[u] or goal >= 0:
-            goal = _best_goal(g, rhs, goals)
+        # A goal can turn consistent without being expanded (a neighbour's update may
+        # restore its rhs to its g): look at the goals after every expansion (at most a few
+        # dozen).
+        goal = _best_goal(g, rhs, goals)
     if goal >= 0 and g[goal] < bound:
         return goal, expanded
     return -1, expanded

@@ -62,13 +62,14 @@ class Counters(BaseModel):
     time_collision: float = 0.0
     time_search: float = 0.0
     time_goals: float = 0.0  #: drawing goal configurations during planning (IK)
-    time_regions: float = 0.0  #: region identification, inside the planner's clock
+    time_setup: float = 0.0  #: on the clock before the engine ran (regions, goal source)
+    time_regions: float = 0.0  #: region identification (part of time_setup)
     time_bookkeeping: float = 0.0  #: the rest: roadmap growth, edge costs, heuristic values
     time_total: float = 0.0  #: everything, from the planner's start (regions included)
 
     def shares(self) -> dict[str, float]:
         """Share of ``time_total`` [0, 1] in collision checking, nearest neighbours, search,
-        sampling, goal drawing, region identification and bookkeeping."""
+        sampling, goal drawing, setup (region identification) and bookkeeping."""
         total = max(self.time_total, 1e-12)
         return {
             "collision": self.time_collision / total,
@@ -76,7 +77,7 @@ class Counters(BaseModel):
             "search": self.time_search / total,
             "sampling": self.time_sampling / total,
             "goals": self.time_goals / total,
-            "regions": self.time_regions / total,
+            "setup": self.time_setup / total,
             "bookkeeping": self.time_bookkeeping / total,
         }
 

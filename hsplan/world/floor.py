@@ -186,7 +186,11 @@ def _margin(x, y, x0, y0, res, clear, skip):
     i = int(np.floor((x - x0) / res))
     j = int(np.floor((y - y0) / res))
     if not (0 <= i < nx and 0 <= j < ny):
-        return np.inf  # the raster is padded by the points' reach: nothing solid near
+        # Off the raster, which is padded by more than the points' reach around every solid
+        # cell: the base may move at least as far as the raster's edge.
+        gx = max(x0 - x, 0.0, x - (x0 + nx * res))
+        gy = max(y0 - y, 0.0, y - (y0 + ny * res))
+        return np.hypot(gx, gy)
     return clear[i, j] - skip
 
 
