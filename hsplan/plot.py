@@ -101,7 +101,7 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
     status = result.status.value
     cost = f", cost {result.final_cost:.2f}" if result.final_cost is not None else ""
     ax.set_title(f"{result.scene}: {result.planner}, seed {result.seed}: {status}{cost}")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="upper left", fontsize=8, markerscale=4)
     return _save_png(fig, path)
 
 
