@@ -229,3 +229,45 @@ def test_both_searches_converge_and_repeat(search: str) -> None:
     assert np.array_equal(runs[0].path, runs[1].path)
     assert runs[0].cost == runs[1].cost
     assert runs[0].cost == pytest.approx(OPTIMUM, rel=0.05), f"{search}: {runs[0].cost}"
+
+
+class _DrawnGoals:
+    """Goals along y = 0.1 right of the wall, one drawn now and then (a multi-goal source)."""
+
+    probability = 0.05
+
+    def __init__(self) -> None:
+        self.drawn = 0
+
+    def initial(self, rng: np.random.Generator) -> list[np.ndarray]:
+        return [GOAL]
+
+    def draw(self, rng: np.random.Generator) -> np.ndarray | None:
+        if self.drawn >= 12:
+            return None
+        self.drawn += 1
+        return np.array([rng.uniform(0.6, 1.0), rng.uniform(0.0, 0.3)])
+
+
+@pytest.mark.parametrize("search", ["incremental", "astar"])
+def test_kept_heuristic_is_the_distance_to_the_nearest_goal(search: str) -> None:
+    checker = PointChecker([WALL])
+    engine = LazyPRMStar(
+        checker,
+        START,
+        WEIGHTS,
+        WRAPS,
+        UniformSampler(np.zeros(2), np.ones(2), WRAPS),
+        KNearestConnector(WEIGHTS, WRAPS, k_rrg=2 * np.e),
+        _DrawnGoals(),
+        resolution=0.005,
+        batch=16,
+        search=search,
+    )
+    outcome = engine.run(Budget(max_samples=800), np.random.default_rng(4))
+    assert outcome.path is not None and engine.counters.goals > 5
+    goals = engine.states[engine.goal_ids]
+    expected = np.linalg.norm(engine.states[:, None] - goals[None], axis=2).min(axis=1)
+    np.testing.assert_allclose(engine._h.view()[:, 0], expected, rtol=0, atol=1e-12)
+    if search == "incremental":
+        np.testing.assert_allclose(engine.lpa.h[: len(expected)], expected, rtol=0, atol=1e-12)

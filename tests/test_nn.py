@@ -143,3 +143,43 @@ def test_radius_bounded_query_matches_brute_force(radius: float) -> None:
         found = row_i[row_i >= 0]
         assert found.tolist() == expected.tolist(), f"radius {radius}: {found} != {expected}"
         assert np.all(np.isinf(row_d[row_i < 0])) and np.all(row_d[row_i >= 0] <= radius)
+
+
+@pytest.mark.parametrize("leafsize", [2, 96])
+@pytest.mark.parametrize("radius", [np.inf, 1.2])
+def test_split_query_is_two_queries_in_one(leafsize: int, radius: float) -> None:
+    """Per set, the same rows (indices, distances, tie order, radius) as a brute-force query
+    of that set alone, with duplicates across the two sets and sets of very unequal sizes."""
+    rng = np.random.default_rng(7)
+    weights = np.array([1.0, 1.0, 0.9, 0.5, 0.2])
+    wraps = np.array([False, False, True, False, True])
+    lower = np.array([-2.0, -2.0, -np.pi, -1.0, -np.pi])
+    nn = NearestNeighbors(weights, wraps, buffer=30, leafsize=leafsize)
+    points = np.empty((0, 5))
+    member = np.zeros(0, dtype=bool)
+    for round_ in range(8):
+        batch = rng.uniform(lower, -lower, (41, 5))
+        batch[:6] = batch[6:12]  # exact ties, some across the sets
+        tags = rng.random(41) < (0.1 if round_ < 3 else 0.5)
+        nn.add(batch)
+        points = np.vstack([points, batch])
+        member = np.concatenate([member, tags])
+        queries = np.vstack([rng.uniform(lower, -lower, (6, 5)), batch[:3]])
+        for k_in, k_out in ((4, 3), (1, 9), (0, 5), (60, 2)):
+            got = nn.k_nearest_split(queries, member, k_in, k_out, radius)
+            for q_row, q in enumerate(queries):
+                d = distance(points, q, weights, wraps)
+                for flag, k, idx, dist in (
+                    (True, k_in, got[0], got[1]),
+                    (False, k_out, got[2], got[3]),
+                ):
+                    chosen = np.flatnonzero((member == flag) & (d <= radius))
+                    order = chosen[np.lexsort((chosen, d[chosen]))][:k]
+                    expected_i = np.full(k, -1)
+                    expected_i[: len(order)] = order
+                    assert idx.shape == (len(queries), k)
+                    np.testing.assert_array_equal(idx[q_row], expected_i)
+                    np.testing.assert_allclose(
+                        dist[q_row][: len(order)], d[order], rtol=0, atol=1e-12
+                    )
+                    assert np.isinf(dist[q_row][len(order) :]).all()

@@ -244,3 +244,91 @@ def test_cli_regions_target_outside_workspace(tmp_path: Path) -> None:
     result = runner.invoke(app, ["regions", str(scene)])
     assert result.exit_code == 2
     assert "lies outside the workspace" in result.stderr
+
+
+def _reference_collides(model, checker: CollisionChecker, poses: np.ndarray, shrink: float):  # type: ignore[no-untyped-def]
+    """Every fine sphere against every obstacle with the shape field: the model's answer."""
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    x, y, z = model.centers[:, 0], model.centers[:, 1], model.centers[:, 2]
+    world = np.stack(
+        [
+            poses[:, 0, None] + c[:, None] * x - s[:, None] * y,
+            poses[:, 1, None] + s[:, None] * x + c[:, None] * y,
+            np.broadcast_to(z, (len(poses), len(z))),
+        ],
+        axis=-1,
+    )
+    gap = checker.field.distances(world)  # (N, spheres, obstacles)
+    return (gap <= np.maximum(model.radii - shrink, 0.0)[None, :, None]).any(axis=(1, 2))
+
+
+@pytest.mark.parametrize("name", ["p1_table", "p3_shelf", "p6_narrow_passage"])
+def test_sphere_model_kernel_matches_every_sphere(problems: dict[str, Problem], name: str) -> None:
+    problem = problems[name]
+    s_b, s_m = sphere_models(problem.checker, problem.predefined)
+    rng = np.random.default_rng(3)
+    ws = problem.scene.workspace
+    poses = np.column_stack(
+        [rng.uniform(*ws.x, 3000), rng.uniform(*ws.y, 3000), rng.uniform(-np.pi, np.pi, 3000)]
+    )
+    for model, shrink in ((s_m, 0.0), (s_b, 0.0), (s_b, 0.04)):
+        got = model.collides(problem.checker, poses, shrink=shrink)
+        expected = _reference_collides(model, problem.checker, poses, shrink)
+        assert got.any() and not got.all(), "the test poses must include both answers"
+        np.testing.assert_array_equal(got, expected)
+
+
+@pytest.mark.parametrize("name", ["p1_table", "p3_shelf"])
+def test_lookup_of_a_target_matches_the_full_transform(
+    problems: dict[str, Problem],
+    reach,  # type: ignore[no-untyped-def]
+    name: str,
+) -> None:
+    target = problems[name].goal_pose
+    rng = np.random.default_rng(5)
+    n = 50_000
+    bases = np.column_stack(
+        [
+            target[0, 3] + rng.uniform(-1.5, 1.5, n),
+            target[1, 3] + rng.uniform(-1.5, 1.5, n),
+            rng.uniform(-np.pi, np.pi, n),
+        ]
+    )
+    scores, rows = reach.lookup_target(bases, target)
+    expected_scores, expected_rows = reach.lookup(target_in_base(bases, target))
+    assert (expected_scores > 0).sum() > 200
+    np.testing.assert_array_equal(scores, expected_scores)
+    np.testing.assert_array_equal(rows, expected_rows)
+
+
+def test_base_collision_cells_match_an_exhaustive_check(
+    problems: dict[str, Problem],
+    reach,  # type: ignore[no-untyped-def]
+) -> None:
+    import pinocchio as pin
+
+    from hsplan.regions.regions import base_free_cells
+
+    problem = problems["p6_narrow_passage"]
+    checker = problem.checker
+    grid = BaseGrid.cover(problem.scene.workspace.x, problem.scene.workspace.y, 0.1, np.pi / 6)
+    rng = np.random.default_rng(2)
+    cells = np.column_stack([rng.integers(0, n, 600) for n in (grid.nx, grid.ny, grid.nt)])
+    free = base_free_cells(problem, grid, cells, reach.covers())
+    gm, gd = checker.geom_model, checker.geom_data
+    base_pairs = [
+        k
+        for k, pair in enumerate(gm.collisionPairs)
+        if min(pair.first, pair.second) < checker.n_robot
+        and max(pair.first, pair.second) >= checker.n_robot
+        and gm.geometryObjects[min(pair.first, pair.second)].parentJoint <= 1
+    ]
+    arm = np.clip(0.0, problem.robot.arm_lower, problem.robot.arm_upper)
+    centers = grid.centers()[cells[:, 0], cells[:, 1], cells[:, 2]]
+    expected = []
+    for base in centers:
+        q = problem.robot.to_pin(np.concatenate([base, arm]))
+        pin.updateGeometryPlacements(problem.robot.pin_model, checker.data, gm, gd, q)
+        expected.append(not any(pin.computeCollision(gm, gd, p) for p in base_pairs))
+    assert not all(expected) and any(expected)
+    np.testing.assert_array_equal(free, expected)

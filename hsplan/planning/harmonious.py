@@ -27,7 +27,13 @@ from hsplan.planning.result import Budget, PlanResult, RegionStats
 from hsplan.problem import Problem
 from hsplan.regions.inverse import InverseReachability
 from hsplan.regions.reachability import load_or_build
-from hsplan.regions.regions import ManipulationRegions, RegionParams, compute_regions, load_regions
+from hsplan.regions.regions import (
+    ManipulationRegions,
+    RegionParams,
+    compute_regions,
+    load_regions,
+)
+from hsplan.regions.regions import warm_up as warm_up_regions
 
 
 class HarmoniousParams(LazyPRMParams):
@@ -70,6 +76,7 @@ class HarmoniousPlanner(Planner):
         params = self.params
         assert isinstance(params, HarmoniousParams)
         warm_up()  # compiled kernels load before the clock starts, as for every planner
+        warm_up_regions()
         started = perf_counter()
         # R_b samples all hold the arm at q_pre: decide its self collisions once.
         problem.checker.remember_arm(problem.predefined)

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from hsplan.planning.arrays import GrowingArray
 from hsplan.planning.nn import NearestNeighbors
 from hsplan.planning.parts import KNearestConnector, k_for
 from hsplan.regions.grid import BaseGrid
@@ -119,61 +118,47 @@ class HarmoniousSampler:
 
 
 class RegionConnector:
-    """Region-specific k-NN (Sec. IV-C): two neighbour sets, R_m and R_b vertices."""
+    """Region-specific k-NN (Sec. IV-C) over one k-d tree of all vertices.
+
+    An R_b sample's neighbours are a plain k-nearest query. An R_m sample's are the k + 1
+    nearest R_m vertices (one is itself) and the k nearest R_b vertices, found in one descent
+    with a heap per region (:func:`~hsplan.planning.kdtree.query_split`): the same answer as
+    two trees, one per region, at about the cost of one query.
+    """
 
     def __init__(
         self, weights: np.ndarray, wraps: np.ndarray, k_rrg: float, max_edge: float | None = None
     ) -> None:
-        self.sets = {
-            TAG_MANIPULATION: NearestNeighbors(weights, wraps),
-            TAG_BASE: NearestNeighbors(weights, wraps),
-        }
-        self.ids = {TAG_MANIPULATION: GrowingArray(1), TAG_BASE: GrowingArray(1)}
+        self.nn = NearestNeighbors(weights, wraps)
+        self._manipulation = np.zeros(1024, dtype=bool)  #: per vertex: tagged R_m
         self.k_rrg = k_rrg
         self.radius = np.inf if max_edge is None else float(max_edge)
         self.count = 0
 
-    def _query(self, tag: int, qs: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Global indices and distances (m, k) of the k nearest in one set (-1 / inf pads)."""
-        nn = self.sets[tag]
-        if len(nn) == 0 or len(qs) == 0:
-            return np.full((len(qs), k), -1), np.full((len(qs), k), np.inf)
-        idx, dist = nn.k_nearest(qs, k, self.radius)
-        ids = self.ids[tag].view()[:, 0].astype(np.int64)
-        found = np.where(idx >= 0, ids[np.maximum(idx, 0)], -1)
-        pad = k - found.shape[1]
-        if pad > 0:
-            found = np.hstack([found, np.full((len(qs), pad), -1)])
-            dist = np.hstack([dist, np.full((len(qs), pad), np.inf)])
-        return found, dist
-
     def add(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> list[np.ndarray]:
-        tags = np.asarray(tags)
-        m_rows = tags == TAG_MANIPULATION
-        ids = np.arange(first_index, first_index + len(states), dtype=float)[:, None]
-        for tag, rows in ((TAG_MANIPULATION, m_rows), (TAG_BASE, ~m_rows)):
-            if rows.any():
-                self.sets[tag].add(states[rows])
-                self.ids[tag].extend(ids[rows])
-        self.count += len(states)
+        if first_index != self.count:
+            raise ValueError(f"vertices must be added in order: {first_index} != {self.count}")
+        m_rows = np.asarray(tags) == TAG_MANIPULATION
+        needed = self.count + len(states)
+        if needed > len(self._manipulation):
+            grown = np.zeros(max(needed, 2 * len(self._manipulation)), dtype=bool)
+            grown[: self.count] = self._manipulation[: self.count]
+            self._manipulation = grown
+        self._manipulation[self.count : needed] = m_rows
+        self.nn.add(states)
+        self.count = needed
         k = k_for(self.count, self.k_rrg)
         out: list[np.ndarray] = [np.zeros(0, dtype=np.int64)] * len(states)
-        # R_m samples: k + 1 nearest R_m vertices (one is itself) and k nearest R_b vertices.
         rows = np.flatnonzero(m_rows)
         if len(rows):
-            own, _ = self._query(TAG_MANIPULATION, states[rows], k + 1)
-            other, _ = self._query(TAG_BASE, states[rows], k)
-            both = np.hstack([own, other])
-            for r, row in zip(rows, both, strict=True):
+            own, _, other, _ = self.nn.k_nearest_split(
+                states[rows], self._manipulation[: self.count], k + 1, k, self.radius
+            )
+            for r, row in zip(rows, np.hstack([own, other]), strict=True):
                 out[r] = row[row >= 0]
-        # R_b samples: the k + 1 nearest of all, merged from both sets by (distance, index).
         rows = np.flatnonzero(~m_rows)
         if len(rows):
-            i_m, d_m = self._query(TAG_MANIPULATION, states[rows], k + 1)
-            i_b, d_b = self._query(TAG_BASE, states[rows], k + 1)
-            idx, dist = np.hstack([i_m, i_b]), np.hstack([d_m, d_b])
-            order = np.lexsort((np.where(idx >= 0, idx, np.iinfo(np.int64).max), dist), axis=1)
-            best = np.take_along_axis(idx, order, axis=1)[:, : k + 1]
+            best, _ = self.nn.k_nearest(states[rows], k + 1, self.radius)
             for r, row in zip(rows, best, strict=True):
                 out[r] = row[row >= 0]
         return out

@@ -316,3 +316,117 @@ def query(
                 heap_d[0], heap_i[0] = heap_d[t], heap_i[t]
                 _sift_root(heap_d, heap_i, t)
     return out_i, out_d
+
+
+@njit(cache=True, parallel=True)
+def query_split(
+    tree: tuple[np.ndarray, ...],
+    n_tree: int,
+    tail: np.ndarray,
+    period: np.ndarray,
+    queries: np.ndarray,
+    member: np.ndarray,
+    k_in: int,
+    k_out: int,
+    radius: float = np.inf,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The ``k_in`` nearest stored points with ``member`` True and the ``k_out`` nearest with
+    it False, to each query, in one descent: indices and distances (m, k_in), (m, k_out).
+
+    ``member`` (stored points,) splits the points in two sets. Each set keeps its own heap;
+    a box is skipped only when it is farther than both sets' k-th best, so each set's answer
+    is exactly what :func:`query` over that set alone returns (rows sorted by distance, then
+    index; -1 / inf where a set has fewer points within ``radius``).
+    """
+    ordered, perm, start, end, split_dim, left, right, lower, upper = tree
+    m = queries.shape[0]
+    in_i = np.empty((m, k_in), np.int64)
+    in_d = np.empty((m, k_in))
+    out_i = np.empty((m, k_out), np.int64)
+    out_d = np.empty((m, k_out))
+    n_nodes = len(start)
+    widest = 0
+    for node in range(n_nodes):
+        if split_dim[node] == LEAF:
+            widest = max(widest, end[node] - start[node])
+    within = radius * radius
+    reach = within * SLACK
+    for r in prange(m):
+        heap_d = np.empty((2, max(k_in, k_out, 1)))
+        heap_i = np.empty((2, max(k_in, k_out, 1)), np.int64)
+        size = np.zeros(2, np.int64)
+        ks = np.array([k_out, k_in])
+        stack = np.empty(max(1, n_nodes), np.int64)
+        stack_d = np.empty(max(1, n_nodes))
+        scratch = np.empty(widest)
+        q = queries[r]
+        for t in range(len(tail)):
+            d = _distance2(q, tail[t], period)
+            s = 1 if member[n_tree + t] else 0
+            if ks[s] > 0 and d <= within:
+                size[s] = _offer(heap_d[s], heap_i[s], size[s], ks[s], d, n_tree + t)
+        top = 0
+        if n_nodes > 0:
+            stack[0] = 0
+            stack_d[0] = _box_distance2(q, lower[0], upper[0], period)
+            top = 1
+        while top > 0:
+            top -= 1
+            node = stack[top]
+            worst = _split_bound(heap_d, size, ks, reach)
+            if stack_d[top] > worst:
+                continue
+            if split_dim[node] == LEAF:
+                first = start[node]
+                _leaf_distances2(q, ordered, period, first, end[node], scratch)
+                for t in range(first, end[node]):
+                    d = scratch[t - first]
+                    p = perm[t]
+                    s = 1 if member[p] else 0
+                    k = ks[s]
+                    if (size[s] < k and d <= within) or (
+                        k > 0 and size[s] == k and d <= heap_d[s, 0]
+                    ):
+                        size[s] = _offer(heap_d[s], heap_i[s], size[s], k, d, p)
+                continue
+            a, b = left[node], right[node]
+            da = _box_distance2(q, lower[a], upper[a], period)
+            db = _box_distance2(q, lower[b], upper[b], period)
+            if da > db:
+                a, b, da, db = b, a, db, da
+            worst = _split_bound(heap_d, size, ks, reach)
+            if db <= worst:
+                stack[top], stack_d[top] = b, db
+                top += 1
+            if da <= worst:
+                stack[top], stack_d[top] = a, da
+                top += 1
+        _drain(heap_d[1], heap_i[1], size[1], k_in, in_d[r], in_i[r])
+        _drain(heap_d[0], heap_i[0], size[0], k_out, out_d[r], out_i[r])
+    return in_i, in_d, out_i, out_d
+
+
+@njit(cache=True)
+def _split_bound(heap_d: np.ndarray, size: np.ndarray, ks: np.ndarray, reach: float) -> float:
+    """The farthest a box may be and still matter to either set (squared)."""
+    worst = 0.0
+    for s in range(2):
+        if ks[s] == 0:
+            continue
+        bound = heap_d[s, 0] * SLACK if size[s] == ks[s] else reach
+        worst = max(worst, bound)
+    return worst
+
+
+@njit(cache=True)
+def _drain(
+    heap_d: np.ndarray, heap_i: np.ndarray, size: int, k: int, out_d: np.ndarray, out_i: np.ndarray
+) -> None:
+    """Heap sort into rows sorted by distance, then index, padded with inf / -1."""
+    for t in range(size, k):
+        out_d[t], out_i[t] = np.inf, -1
+    for t in range(size - 1, -1, -1):
+        out_d[t], out_i[t] = np.sqrt(heap_d[0]), heap_i[0]
+        if t > 0:
+            heap_d[0], heap_i[0] = heap_d[t], heap_i[t]
+            _sift_root(heap_d, heap_i, t)

@@ -131,6 +131,7 @@ class LazyPRMStar:
         self.sets = Components()
         self._states = GrowingArray(len(start))
         self._tags = GrowingArray(1)
+        self._h = GrowingArray(1)  #: metric distance of every vertex to its nearest goal
         self.goal_ids: list[int] = []
         self._fine: set[int] = set()  #: edges confirmed at the finer verification resolution
         self.counters = Counters()
@@ -149,6 +150,8 @@ class LazyPRMStar:
         self.counters.time_nearest += perf_counter() - start
         self._states.extend(states)
         self._tags.extend(np.asarray(tags, dtype=float)[:, None])
+        h = self._heuristic(states)
+        self._h.extend(h[:, None])
         ids = list(range(first, first + len(states)))
         self.roadmap.add_vertices(len(ids))
         self.sets.add(len(ids))
@@ -177,7 +180,7 @@ class LazyPRMStar:
         edge_ids = self.roadmap.connect(high, low, costs)
         self.sets.union_edges(high, low)
         if self.incremental:
-            self.lpa.add_vertices(self._heuristic(states))
+            self.lpa.add_vertices(h)
             self.lpa.edges_added(edge_ids)
         self.counters.vertices = len(self.states)
         self.counters.edges = self.roadmap.edge_count
@@ -195,15 +198,20 @@ class LazyPRMStar:
         if not self.goal_ids:
             return np.zeros(len(qs))
         goals = self.states[self.goal_ids]
-        return np.min([distance(qs, g, self.weights, self.wraps) for g in goals], axis=0)
+        return distance(qs[:, None, :], goals[None], self.weights, self.wraps).min(axis=1)
 
     def _add_goal(self, q: np.ndarray) -> None:
         if self._check_states(q[None])[0]:
             [v] = self._add_vertices(q[None], np.full(1, self.goal_tag))
+            # Every vertex's distance to its nearest goal, kept: a new goal lowers it only
+            # where it is nearer (one distance per vertex, not one per vertex and goal).
+            h = self._h.view()[:, 0]
+            to_new = distance(self.states, q, self.weights, self.wraps)
+            h[:] = to_new if not self.goal_ids else np.minimum(h, to_new)
             self.goal_ids.append(v)
             self.counters.goals = len(self.goal_ids)
             if self.incremental:  # the heuristic changed everywhere: restart the search
-                self.lpa.set_goals(np.array(self.goal_ids), self._heuristic(self.states))
+                self.lpa.set_goals(np.array(self.goal_ids), h.copy())
 
     # --- edges and search -------------------------------------------------------------------
 
@@ -244,7 +252,7 @@ class LazyPRMStar:
         else:
             goals = np.zeros(len(self.states), dtype=bool)
             goals[self.goal_ids] = True
-            found = self.roadmap.shortest_path(0, goals, self._heuristic(self.states), best)
+            found = self.roadmap.shortest_path(0, goals, self._h.view()[:, 0].copy(), best)
         self.counters.time_search += perf_counter() - start
         self.counters.searches += 1
         return found

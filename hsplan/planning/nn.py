@@ -33,6 +33,7 @@ def warm_up() -> None:
     nn = NearestNeighbors(np.ones(2), np.array([False, True]), buffer=2)
     nn.add(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 3.0]]))
     nn.k_nearest(np.zeros((1, 2)), 2)
+    nn.k_nearest_split(np.zeros((1, 2)), np.array([True, False, True]), 1, 1)
 
 
 class NearestNeighbors:
@@ -85,4 +86,27 @@ class NearestNeighbors:
         tail = self._store.view()[self._tree_size :]
         return kdtree.query(
             self._tree, self._tree_size, tail, self._kernel_period, y, k, float(radius)
+        )
+
+    def k_nearest_split(
+        self, qs: np.ndarray, member: np.ndarray, k_in: int, k_out: int, radius: float = np.inf
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`k_nearest` within two sets at once: the ``k_in`` nearest stored points with
+        ``member`` (stored points,) True and the ``k_out`` nearest with it False.
+
+        Indices and distances (N, k_in) and (N, k_out), each row sorted by distance, ties by
+        index, -1 / inf where a set has fewer points (within ``radius``).
+        """
+        y = np.ascontiguousarray(self.embed(qs))
+        tail = self._store.view()[self._tree_size :]
+        return kdtree.query_split(
+            self._tree,
+            self._tree_size,
+            tail,
+            self._kernel_period,
+            y,
+            np.ascontiguousarray(member, dtype=np.bool_),
+            int(k_in),
+            int(k_out),
+            float(radius),
         )

@@ -358,7 +358,7 @@ def _ridge(free: np.ndarray, nearest: np.ndarray, feature: np.ndarray) -> np.nda
 
 
 @functools.cache
-def _simple_table() -> np.ndarray:
+def simple_table() -> np.ndarray:
     """For each 8-neighbourhood code (bit b set: neighbour _RING[b] in the set), whether the
     centre is a simple point: one 8-component of neighbours, one 4-component of background
     4-adjacent to the centre."""
@@ -393,7 +393,7 @@ def _thin(ridge: np.ndarray, distance: np.ndarray) -> None:
     Repeatedly removes the simple non-endpoint cells, lowest ``distance`` first (ties by
     (i, j)), re-checking each against the current ridge, until none is left.
     """
-    table = _simple_table()
+    table = simple_table()
     popcount = np.array([bin(c).count("1") for c in range(256)])
     while True:
         code = _codes(ridge)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hsplan.regions.grid import BaseGrid, target_in_base
+from hsplan.regions.grid import BaseGrid
 from hsplan.regions.reachability import ReachabilityMap
 
 
@@ -56,21 +56,32 @@ def inverse_reachability(
     resolution collision-checks every draw anyway.
     """
     rng = rng or np.random.default_rng(0)
-    centers = grid.centers().reshape(-1, 3)
-    cells = np.column_stack(np.unravel_index(np.arange(grid.size), grid.shape))
     total = np.zeros(grid.size)
     # Only cells within the map's reach of the target can score: skip the rest.
     reach_xy = float(np.linalg.norm(reach.origin[:2])) + 0.5 * reach.shape[
         0
     ] * reach.params.position_resolution * np.sqrt(2)
-    near = (
-        np.hypot(centers[:, 0] - target[0, 3], centers[:, 1] - target[1, 3])
+    xs = grid.x0 + grid.resolution * (np.arange(grid.nx) + 0.5)
+    ys = grid.y0 + grid.resolution * (np.arange(grid.ny) + 0.5)
+    near_xy = np.flatnonzero(
+        (np.hypot(xs[:, None] - target[0, 3], ys[None, :] - target[1, 3])).ravel()
         <= reach_xy + grid.resolution
     )
-    idx = np.flatnonzero(near)
-    for probe in range(probes):
-        poses = centers[idx] if probe == 0 else grid.sample_in(cells[idx], rng)
-        scores, _ = reach.lookup(target_in_base(poses, target))
-        total[idx] += scores
+    # Flat indices of the near cells, in the grid's (i, j, k) order.
+    idx = (near_xy[:, None] * grid.nt + np.arange(grid.nt)).ravel()
+    i, j, k = np.unravel_index(idx, grid.shape)
+    # The cells' centres, then probes - 1 uniform draws inside each (one array of uniforms,
+    # the same stream as one draw per probe).
+    u = np.concatenate([np.full((1, len(idx), 3), 0.5), rng.random((probes - 1, len(idx), 3))])
+    poses = np.stack(
+        [
+            grid.x0 + grid.resolution * (i + u[..., 0]),
+            grid.y0 + grid.resolution * (j + u[..., 1]),
+            -np.pi + grid.theta_resolution * (k + u[..., 2]),
+        ],
+        axis=-1,
+    ).reshape(-1, 3)
+    scores, _ = reach.lookup_target(poses, target)
+    total[idx] = scores.reshape(probes, len(idx)).sum(axis=0)
     scores = (total / probes).reshape(grid.shape)
     return InverseReachability(grid, scores, np.zeros(grid.shape, dtype=bool))

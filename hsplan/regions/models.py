@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
+from numba import njit
 
 from hsplan.robot.model import RobotModel
 from hsplan.world.collision import CollisionChecker
-from hsplan.world.shapes import ShapeField
 from hsplan.world.spheres import cover_geometry, group_spheres
 
 #: Radius [m] of the coarse spheres grouping a model's fine spheres (measured fastest on the
@@ -46,15 +47,6 @@ class SphereModel:
         order = np.argsort(group, kind="stable")
         return cls(centers[order], radii[order], group[order], coarse_c, coarse_r)
 
-    @staticmethod
-    def _place(local: np.ndarray, base: np.ndarray) -> np.ndarray:
-        """World points for base poses: ``local`` (..., 3) with ``base`` (..., 3) broadcast."""
-        c, s = np.cos(base[..., 2]), np.sin(base[..., 2])
-        x, y = local[..., 0], local[..., 1]
-        wx = base[..., 0] + c * x - s * y
-        wy = base[..., 1] + s * x + c * y
-        return np.stack([wx, wy, np.broadcast_to(local[..., 2], wx.shape)], axis=-1)
-
     def collides(
         self, checker: CollisionChecker, base: np.ndarray, shrink: float = 0.0
     ) -> np.ndarray:
@@ -63,55 +55,115 @@ class SphereModel:
         ``shrink`` [m] is taken off every radius first: covers stick out of the bodies' faces
         by up to their radius, and a shrunk cover approximates the surface instead.
         """
-        base = np.atleast_2d(base)
-        out = np.zeros(len(base), dtype=bool)
+        base = np.ascontiguousarray(np.atleast_2d(base), dtype=float)
         field = checker.field
-        if not field.count or not len(self.radii):
-            return out
-        coarse = self._place(self.coarse_centers[None], base[:, None])  # (N, C, 3)
-        hit = field.distances(coarse) <= self.coarse_radii[None, :, None] - shrink  # (N, C, O)
-        pose, group, obstacle = np.nonzero(hit)
-        if not len(pose):
-            return out
-        # Coarse hits of one pose, ranked; rank r is examined in round r, only for the poses
-        # no earlier round found colliding (most colliding poses end in the first rounds).
-        first_of_pose = np.searchsorted(pose, pose, side="left")
-        rank = np.arange(len(pose)) - first_of_pose
-        for r in range(int(rank.max()) + 1):
-            pick = (rank == r) & ~out[pose]
-            if not pick.any():
-                continue
-            out[self._fine_hits(field, base, pose[pick], group[pick], obstacle[pick], shrink)] = (
-                True
-            )
-        return out
-
-    def _fine_hits(
-        self,
-        field: ShapeField,
-        base: np.ndarray,
-        pose: np.ndarray,
-        group: np.ndarray,
-        obstacle: np.ndarray,
-        shrink: float,
-    ) -> np.ndarray:
-        """Poses among ``pose`` where a fine sphere of ``group`` touches ``obstacle``."""
+        if not field.count or not len(self.radii) or not len(base):
+            return np.zeros(len(base), dtype=bool)
         starts = np.searchsorted(self.group, np.arange(len(self.coarse_radii)))
-        counts = np.bincount(self.group, minlength=len(self.coarse_radii))
-        n = counts[group]
-        owner = np.repeat(np.arange(len(pose)), n)
-        sphere = starts[group][owner] + np.arange(n.sum()) - (np.cumsum(n) - n)[owner]
-        where = base[pose[owner]]
-        c, s = np.cos(where[:, 2]), np.sin(where[:, 2])
-        local = self.centers[sphere]
-        touching = field.touching(
-            where[:, 0] + c * local[:, 0] - s * local[:, 1],
-            where[:, 1] + s * local[:, 0] + c * local[:, 1],
-            local[:, 2],
-            obstacle[owner],
-            np.maximum(self.radii[sphere] - shrink, 0.0),
+        ends = np.searchsorted(self.group, np.arange(len(self.coarse_radii)), side="right")
+        reach = float((np.hypot(self.centers[:, 0], self.centers[:, 1]) + self.radii).max())
+        return _collides(
+            base,
+            float(shrink),
+            reach,
+            np.ascontiguousarray(self.coarse_centers, dtype=float),
+            np.ascontiguousarray(self.coarse_radii, dtype=float),
+            starts,
+            ends,
+            np.ascontiguousarray(self.centers, dtype=float),
+            np.ascontiguousarray(self.radii, dtype=float),
+            np.ascontiguousarray(field.origin, dtype=float),
+            np.ascontiguousarray(field.rot_t, dtype=float),
+            np.ascontiguousarray(field.half, dtype=float),
+            np.ascontiguousarray(field.rho, dtype=float),
         )
-        return pose[owner[touching]]
+
+
+@njit(cache=True)
+def _box_gap2(
+    rot_t: np.ndarray, origin: np.ndarray, half: np.ndarray, o: int, x: float, y: float, z: float
+) -> float:
+    """Squared distance from (x, y, z) to the box of obstacle ``o`` (before its rounding)."""
+    dx, dy, dz = x - origin[o, 0], y - origin[o, 1], z - origin[o, 2]
+    total = 0.0
+    for i in range(3):
+        local = rot_t[o, i, 0] * dx + rot_t[o, i, 1] * dy + rot_t[o, i, 2] * dz
+        excess = abs(local) - half[o, i]
+        if excess > 0.0:
+            total += excess * excess
+    return total
+
+
+@njit(cache=True)
+def _collides(
+    base: np.ndarray,
+    shrink: float,
+    reach: float,
+    coarse_centers: np.ndarray,
+    coarse_radii: np.ndarray,
+    starts: np.ndarray,
+    ends: np.ndarray,
+    centers: np.ndarray,
+    radii: np.ndarray,
+    origin: np.ndarray,
+    rot_t: np.ndarray,
+    half: np.ndarray,
+    rho: np.ndarray,
+) -> np.ndarray:
+    """Per pose: obstacles whose bounding circle the model's horizontal reach meets, then
+    coarse spheres against each, then the fine spheres of a touching coarse one; stops at
+    the first fine contact. The same tests as ``ShapeField`` (a sphere of radius r touches
+    an obstacle when its distance to the box is at most r + rho)."""
+    n, m = len(base), len(origin)
+    out = np.zeros(n, dtype=np.bool_)
+    bound = np.empty(m)
+    for o in range(m):
+        bound[o] = np.sqrt(half[o, 0] ** 2 + half[o, 1] ** 2 + half[o, 2] ** 2) + rho[o]
+    for p in range(n):
+        x, y = base[p, 0], base[p, 1]
+        c, s = np.cos(base[p, 2]), np.sin(base[p, 2])
+        for o in range(m):
+            if out[p]:
+                break
+            gap = reach + bound[o]
+            if (origin[o, 0] - x) ** 2 + (origin[o, 1] - y) ** 2 > gap * gap:
+                continue
+            for g in range(len(coarse_radii)):
+                cx, cy = coarse_centers[g, 0], coarse_centers[g, 1]
+                d = (
+                    np.sqrt(
+                        _box_gap2(
+                            rot_t,
+                            origin,
+                            half,
+                            o,
+                            x + c * cx - s * cy,
+                            y + s * cx + c * cy,
+                            coarse_centers[g, 2],
+                        )
+                    )
+                    - rho[o]
+                )
+                if d > coarse_radii[g] - shrink:
+                    continue
+                for f in range(starts[g], ends[g]):
+                    fx, fy = centers[f, 0], centers[f, 1]
+                    sq = _box_gap2(
+                        rot_t,
+                        origin,
+                        half,
+                        o,
+                        x + c * fx - s * fy,
+                        y + s * fx + c * fy,
+                        centers[f, 2],
+                    )
+                    r = max(radii[f] - shrink, 0.0) + rho[o]
+                    if sq <= r * r:
+                        out[p] = True
+                        break
+                if out[p]:
+                    break
+    return out
 
 
 def _mesh_covers(robot: RobotModel, radius: float) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -125,6 +177,35 @@ def _mesh_covers(robot: RobotModel, radius: float) -> list[tuple[np.ndarray, np.
     return per_robot[radius]
 
 
+def _placed_covers(
+    checker: CollisionChecker,
+    posture: np.ndarray,
+    covers: list[tuple[np.ndarray, np.ndarray]] | None,
+) -> dict[bool, list[tuple[np.ndarray, np.ndarray]]]:
+    """Body covers in the base frame with the arm at ``posture``, split into the bodies rigid
+    with the base (True) and the others (False)."""
+    robot = checker.robot
+    if covers is None:
+        covers = _mesh_covers(robot, robot.config.region_spheres.max_radius)
+    placements = robot.joint_placements(np.concatenate([np.zeros(3), posture])[None])[0]
+    parts: dict[bool, list[tuple[np.ndarray, np.ndarray]]] = {True: [], False: []}
+    for g, (centers, radii) in zip(robot.geom_model.geometryObjects, covers, strict=True):
+        frame = placements[g.parentJoint]
+        parts[g.parentJoint <= 1].append((centers @ frame[:3, :3].T + frame[:3, 3], radii))
+    return parts
+
+
+def base_cover(
+    checker: CollisionChecker, covers: list[tuple[np.ndarray, np.ndarray]] | None = None
+) -> SphereModel:
+    """The mesh cover of the bodies rigid with the base, whatever ``region_spheres.base``
+    says: it contains their surfaces, so where it touches nothing, neither do they."""
+    parts = _placed_covers(checker, np.zeros(len(checker.robot.arm_lower)), covers)[True]
+    return SphereModel.of(
+        np.concatenate([c for c, _ in parts]), np.concatenate([r for _, r in parts])
+    )
+
+
 def sphere_models(
     checker: CollisionChecker,
     posture: np.ndarray,
@@ -135,15 +216,8 @@ def sphere_models(
     ``covers`` are per-body covers in parent-joint frames precomputed with the reachability
     map (:meth:`ReachabilityMap.covers`); computed (and kept per robot) when not given.
     """
-    robot = checker.robot
-    config = robot.config.region_spheres
-    if covers is None:
-        covers = _mesh_covers(robot, config.max_radius)
-    placements = robot.joint_placements(np.concatenate([np.zeros(3), posture])[None])[0]
-    parts: dict[bool, list[tuple[np.ndarray, np.ndarray]]] = {True: [], False: []}
-    for g, (centers, radii) in zip(robot.geom_model.geometryObjects, covers, strict=True):
-        frame = placements[g.parentJoint]
-        parts[g.parentJoint <= 1].append((centers @ frame[:3, :3].T + frame[:3, 3], radii))
+    config = checker.robot.config.region_spheres
+    parts = _placed_covers(checker, posture, covers)
     if config.base is not None:
         base = SphereModel.of(
             np.array([s.center for s in config.base], dtype=float),
@@ -157,3 +231,25 @@ def sphere_models(
         np.concatenate([c for c, _ in parts[False]]), np.concatenate([r for _, r in parts[False]])
     )
     return base, arm
+
+
+@cache
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the model kernel, once per process: planners call
+    this before their clock starts, as for the engine's kernels."""
+    one, none = np.zeros((1, 3)), np.zeros(1)
+    _collides(
+        one,
+        0.0,
+        1.0,
+        one,
+        none,
+        np.zeros(1, np.int64),
+        np.ones(1, np.int64),
+        one,
+        none,
+        one,
+        np.eye(3)[None],
+        one,
+        none,
+    )

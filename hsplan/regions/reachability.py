@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from hsplan.errors import HsplanError
 from hsplan.io import write_atomic
+from hsplan.regions.grid import target_in_base
 from hsplan.robot.model import RobotModel
 from hsplan.world.collision import CollisionChecker
 from hsplan.world.spheres import cover_geometry
@@ -106,8 +107,10 @@ class ReachabilityMap:
 
     def voxel_keys(self, poses: np.ndarray) -> np.ndarray:
         """Flat voxel index of base-frame poses (N, 4, 4); -1 outside the map's bounds."""
-        pos = (poses[:, :3, 3] - self.origin) / self.params.position_resolution
-        rpy = rpy_of(poses[:, :3, :3])
+        return self._keys(poses[:, :3, 3], rpy_of(poses[:, :3, :3]))
+
+    def _keys(self, position: np.ndarray, rpy: np.ndarray) -> np.ndarray:
+        pos = (position - self.origin) / self.params.position_resolution
         ang = (rpy + np.array([np.pi, 0.5 * np.pi, np.pi])) / self.params.angle_resolution
         idx = np.floor(np.concatenate([pos, ang], axis=1)).astype(np.int64)
         shape = np.array(self.shape)
@@ -121,7 +124,47 @@ class ReachabilityMap:
 
     def lookup(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Scores (sample counts, 0 if unreachable) and the row of each pose's voxel (-1)."""
-        keys = self.voxel_keys(poses)
+        return self._rows(self.voxel_keys(poses))
+
+    def lookup_target(self, bases: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`lookup` of the world pose ``target`` (4x4) seen from base poses (N, 3).
+
+        A base turns about z only, so the target's height, roll and pitch in the base frame
+        are its world ones and its yaw is the world yaw minus the base's heading: every pose
+        falls in one (z, roll, pitch) slice of the map, read once into a dense (x, y, yaw)
+        table; no 4x4 products, no search.
+        """
+        bases = np.atleast_2d(bases)
+        rpy = rpy_of(target[None, :3, :3])[0]
+        if np.hypot(target[0, 0], target[1, 0]) < 1e-9:  # pitch +-pi/2: yaw is not defined
+            return self.lookup(target_in_base(bases, target))
+        res, ares = self.params.position_resolution, self.params.angle_resolution
+        nx, ny, nz, nr, np_, nyaw = self.shape
+        iz = int(np.floor((target[2, 3] - self.origin[2]) / res))
+        ir = int(np.floor((rpy[0] + np.pi) / ares)) % nr
+        ip = min(int(np.floor((rpy[1] + 0.5 * np.pi) / ares)), np_ - 1)
+        none = np.zeros(len(bases), dtype=self.counts.dtype), np.full(len(bases), -1)
+        if not (0 <= iz < nz and ip >= 0):
+            return none
+        # The occupied voxels of the slice: flat = ((((x ny + y) nz + z) nr + r) np + p) nyaw + yaw.
+        rest = self.keys // nyaw
+        inner = rest % (nz * nr * np_)
+        picked = np.flatnonzero(inner == (iz * nr + ir) * np_ + ip)
+        rows = np.full((nx, ny, nyaw), -1, dtype=np.int64)
+        xy = rest[picked] // (nz * nr * np_)
+        rows[xy // ny, xy % ny, self.keys[picked] % nyaw] = picked
+        c, s = np.cos(bases[:, 2]), np.sin(bases[:, 2])
+        dx, dy = target[0, 3] - bases[:, 0], target[1, 3] - bases[:, 1]
+        ix = np.floor(((c * dx + s * dy) - self.origin[0]) / res).astype(np.int64)
+        iy = np.floor(((c * dy - s * dx) - self.origin[1]) / res).astype(np.int64)
+        yaw = np.mod(rpy[2] - bases[:, 2] + np.pi, 2.0 * np.pi) - np.pi
+        iyaw = np.floor((yaw + np.pi) / ares).astype(np.int64) % nyaw
+        inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+        row = np.where(inside, rows[np.clip(ix, 0, nx - 1), np.clip(iy, 0, ny - 1), iyaw], -1)
+        hit = row >= 0
+        return np.where(hit, self.counts[np.maximum(row, 0)], 0), row
+
+    def _rows(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         row = np.searchsorted(self.keys, keys)
         row = np.clip(row, 0, len(self.keys) - 1)
         hit = (keys >= 0) & (self.keys[row] == keys)

@@ -21,10 +21,11 @@ from pydantic import BaseModel, ConfigDict, Field
 from hsplan.errors import ConfigError
 from hsplan.io import write_atomic
 from hsplan.problem import Problem
+from hsplan.regions import gvg, models
 from hsplan.regions.grid import BaseGrid
 from hsplan.regions.gvg import generalized_voronoi, occupancy_grid
 from hsplan.regions.inverse import InverseReachability, inverse_reachability
-from hsplan.regions.models import sphere_models
+from hsplan.regions.models import base_cover, sphere_models
 from hsplan.regions.narrow import narrow_passage_cells
 from hsplan.regions.reachability import ReachabilityMap
 
@@ -94,30 +95,53 @@ class ManipulationRegions:
         }
 
 
-def base_free_cells(problem: Problem, grid: BaseGrid, cells: np.ndarray) -> np.ndarray:
+def warm_up() -> None:
+    """What region identification computes once per process (the sphere-model kernel, the
+    thinning table), done before a planner's clock starts as for the engine's kernels."""
+    models.warm_up()
+    gvg.simple_table()
+
+
+def base_free_cells(
+    problem: Problem,
+    grid: BaseGrid,
+    cells: np.ndarray,
+    covers: list[tuple[np.ndarray, np.ndarray]] | None = None,
+) -> np.ndarray:
     """Whether the armless robot (bodies rigid with the base) is free at each cell centre.
 
-    Exact coal checks of those bodies against every obstacle; ``cells`` (N, 3) indices.
+    Exact coal checks of those bodies against the obstacles within reach, at the cells where
+    their sphere cover touches something; ``cells`` (N, 3) indices. ``covers`` as for
+    :func:`~hsplan.regions.models.sphere_models`.
     """
     checker = problem.checker
     gm, gd = checker.geom_model, checker.geom_data
     model, data = problem.robot.pin_model, checker.data
     parents = [g.parentJoint for g in gm.geometryObjects]
     n_robot = checker.n_robot
-    pairs = []
+    # Per obstacle, the pairs of the bodies rigid with the base; per cell, only the obstacles
+    # within the robot's reach of it.
+    by_obstacle: list[list[int]] = [[] for _ in checker.shapes]
     for k in range(n_robot):
         if parents[k] > 1:
             continue
         for o in range(len(checker.shapes)):
             index = gm.findCollisionPair(pin.CollisionPair(k, n_robot + o))
             if index < len(gm.collisionPairs):
-                pairs.append(index)
+                by_obstacle[o].append(index)
     centers = grid.centers()[cells[:, 0], cells[:, 1], cells[:, 2]]
     free = np.ones(len(cells), dtype=bool)
+    if not len(cells) or not checker.shapes:
+        return free
+    near = checker.obstacles_near(centers)
+    near[~base_cover(checker, covers).collides(checker, centers)] = False
     q = np.concatenate(
         [np.zeros(3), np.clip(0.0, problem.robot.arm_lower, problem.robot.arm_upper)]
     )
     for n, base in enumerate(centers):
+        pairs = [p for o in np.flatnonzero(near[n]) for p in by_obstacle[o]]
+        if not pairs:
+            continue
         q[:3] = base
         pin.updateGeometryPlacements(model, data, gm, gd, problem.robot.to_pin(q))
         free[n] = not any(pin.computeCollision(gm, gd, p) for p in pairs)
@@ -139,8 +163,13 @@ def compute_regions(
     timings["inverse_reachability"] = perf_counter() - start
 
     start = perf_counter()
+    covers = reach.covers() if len(reach.cover_counts) == problem.robot.geom_model.ngeoms else None
+    s_b, s_m = sphere_models(problem.checker, problem.predefined, covers)
+    timings["sphere_models"] = perf_counter() - start
+
+    start = perf_counter()
     candidates = np.argwhere(inverse.scores > 0)
-    free = base_free_cells(problem, grid, candidates)
+    free = base_free_cells(problem, grid, candidates, covers)
     blocked = candidates[~free]
     scores = inverse.scores.copy()
     scores[blocked[:, 0], blocked[:, 1], blocked[:, 2]] = 0.0
@@ -149,10 +178,6 @@ def compute_regions(
     inverse = InverseReachability(grid, scores, base_blocked)
     timings["base_collision"] = perf_counter() - start
 
-    start = perf_counter()
-    covers = reach.covers() if len(reach.cover_counts) == problem.robot.geom_model.ngeoms else None
-    s_b, s_m = sphere_models(problem.checker, problem.predefined, covers)
-    timings["sphere_models"] = perf_counter() - start
     start = perf_counter()
     low = float(min((s_b.centers[:, 2] - s_b.radii).min(), (s_m.centers[:, 2] - s_m.radii).min()))
     high = float(max((s_b.centers[:, 2] + s_b.radii).max(), (s_m.centers[:, 2] + s_m.radii).max()))

@@ -222,6 +222,18 @@ class CollisionChecker:
         """Radius [m] around the first arm joint that contains the robot in any arm posture."""
         return self._reach_radius
 
+    def obstacles_near(self, base: np.ndarray) -> np.ndarray:
+        """(N, obstacles) mask: the obstacles the robot may reach standing at base poses
+        (N, 3) [m, rad] in any arm configuration (a conservative floor-grid lookup)."""
+        base = np.atleast_2d(base)
+        c, s = np.cos(base[:, 2]), np.sin(base[:, 2])
+        ax = base[:, 0] + c * self._anchor[0] - s * self._anchor[1]
+        ay = base[:, 1] + s * self._anchor[0] + c * self._anchor[1]
+        r00, r01, r10, r11, tx, ty = self._root_xy
+        return self._reach_grid.lookup(
+            np.column_stack([r00 * ax + r01 * ay + tx, r10 * ax + r11 * ay + ty])
+        )
+
     @property
     def tabled_pairs(self) -> int:
         """Self pairs answered by certified one-joint tables."""
