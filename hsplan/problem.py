@@ -277,14 +277,6 @@ def resolve_goal(
     )
 
 
-#: IK per goal attempt: the seeded start and two random restarts, 50 steps each. Nine in ten
-#: IK solutions converge within 50 steps; a failing start costs 50 steps instead of 150, so
-#: a goal costs about half the time of two 150-step attempts (3.5 vs 7.2 ms on problem 3,
-#: 5.5 vs 8.9 ms in the house; 200 draws each).
-GOAL_IK_ATTEMPTS = 3
-GOAL_IK_ITERATIONS = 50
-
-
 def goal_attempt(
     robot: RobotModel,
     checker: CollisionChecker,
@@ -309,15 +301,7 @@ def goal_attempt(
     base = drawn[0]
     _, row = reach.lookup(target_in_base(base[None], goal_pose))
     seed_arm = reach.seeds[row[0]] if row[0] >= 0 else fallback_arm
-    result = solve_ik(
-        robot,
-        base,
-        goal_pose,
-        rng,
-        seed_arm=seed_arm,
-        attempts=GOAL_IK_ATTEMPTS,
-        max_iterations=GOAL_IK_ITERATIONS,
-    )
+    result = solve_ik(robot, base, goal_pose, rng, seed_arm=seed_arm, attempts=2)
     if not result.success:
         return None
     q = result.configuration

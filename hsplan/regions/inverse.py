@@ -9,6 +9,7 @@ configurations.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,14 +30,20 @@ class InverseReachability:
     def reachable(self) -> np.ndarray:
         return self.scores > 0
 
-    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """Base poses (n, 3) drawn from the PMF scores / sum(scores), uniform inside cells."""
+    @functools.cached_property
+    def _cdf(self) -> np.ndarray | None:
+        """The PMF's cumulative sums over the flattened grid (None if every score is 0),
+        computed once: goal draws during planning take one each."""
         flat = self.scores.ravel()
         total = flat.sum()
-        if total <= 0:
+        return None if total <= 0 else np.cumsum(flat) / total
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """Base poses (n, 3) drawn from the PMF scores / sum(scores), uniform inside cells."""
+        cdf = self._cdf
+        if cdf is None:
             return np.empty((0, 3))
-        cdf = np.cumsum(flat) / total
-        picks = np.minimum(np.searchsorted(cdf, rng.random(n), side="right"), len(flat) - 1)
+        picks = np.minimum(np.searchsorted(cdf, rng.random(n), side="right"), len(cdf) - 1)
         cells = np.column_stack(np.unravel_index(picks, self.grid.shape))
         return self.grid.sample_in(cells, rng)
 
