@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest venv bench clean
+.PHONY: demo test lint typecheck pytest wheel-check venv bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,9 +14,14 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+DEMO := results/p1_table-harmonious-0
+
 demo: $(STAMP)
-	$(BIN)/hsplan validate scenes/*.yaml
-	$(BIN)/hsplan plan scenes/p1_table.yaml --planner harmonious --time 10 --plot results/p1_table-harmonious-0.png
+	@echo "==> the bundled scenes: robot, start and goal of each"
+	@$(BIN)/hsplan validate scenes/*.yaml
+	@echo "==> problem 1 with the harmonious planner (10 s)"
+	@$(BIN)/hsplan plan p1_table --planner harmonious --time 10 --out $(DEMO).json --plot $(DEMO).png
+	@echo "==> demo done: result $(DEMO).json, picture $(DEMO).png"
 
 lint: $(STAMP)
 	$(BIN)/ruff check hsplan tests benchmarks
@@ -28,7 +33,10 @@ typecheck: $(STAMP)
 pytest: $(STAMP)
 	$(BIN)/pytest -q
 
-test: lint typecheck pytest
+wheel-check: $(STAMP)
+	PYTHON=$(PYTHON) .ci/wheel-check
+
+test: lint typecheck pytest wheel-check
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/collision.py
@@ -38,4 +46,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/scale.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info .mypy_cache .pytest_cache .ruff_cache
+	rm -rf $(VENV) build dist *.egg-info .mypy_cache .pytest_cache .ruff_cache

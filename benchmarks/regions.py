@@ -20,7 +20,7 @@ from hsplan.problem import load_problem
 from hsplan.regions.grid import BaseGrid, target_in_base
 from hsplan.regions.inverse import inverse_reachability
 from hsplan.regions.reachability import load_or_build
-from hsplan.regions.regions import compute_regions
+from hsplan.regions.regions import compute_regions, warm_up
 from hsplan.robot.ik import pose_error, solve_ik
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +34,7 @@ def main() -> None:
         "--draws", type=int, default=200, help="inverse-reachability draws per scene"
     )
     args = parser.parse_args()
-    scenes = sorted((ROOT / "scenes").glob("p*.yaml"))
+    scenes = sorted((ROOT / "scenes").glob("p*.yaml")) + sorted((ROOT / "scenes").glob("l*.yaml"))
     with tempfile.TemporaryDirectory() as cache:
         first = load_problem(scenes[0], cache_dir=Path(cache))
         start = perf_counter()
@@ -56,7 +56,8 @@ def main() -> None:
             "narrow_passages",
             "total",
         ]
-        print("\nR_m per scene [ms] (cached map)")
+        warm_up()  # compiled kernels load once per process, before anything is timed
+        print("\nR_m per scene [ms] (cached map; the large scenes too)")
         print(
             f"  {'scene':<20}"
             + "".join(f"{s[:14]:>15}" for s in steps)

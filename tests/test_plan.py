@@ -99,8 +99,8 @@ def test_plan_start_in_collision_exit_2_with_status(tmp_path: Path) -> None:
         ),
         (["--set", "resolution=-1"], "resolution: Input should be greater than 0"),
         (["--set", "resolution"], "--set expects KEY=VALUE"),
-        (["--time", "-3"], "--time must be positive"),
-        (["--max-samples", "0"], "--max-samples must be positive"),
+        (["--time", "-3"], "Invalid value for '--time'"),
+        (["--max-samples", "0"], "Invalid value for '--max-samples'"),
     ],
 )
 def test_plan_refuses_bad_flags(tmp_path: Path, args: list[str], message: str) -> None:

@@ -225,7 +225,7 @@ def test_cli_regions_writes_files(tmp_path: Path) -> None:
             ["precompute", "--robot", "pr2_right_arm", "--cache", "/proc/hsplan-nope"],
             "is not writable",
         ),
-        (["absent.yaml"], "absent.yaml: file not found"),
+        (["absent.yaml"], "scene file absent.yaml not found"),
     ],
 )
 def test_cli_regions_bad_input(args: list[str], message: str) -> None:

@@ -1,5 +1,7 @@
-"""The ``hsplan`` command line."""
+"""The ``hsplan`` command line: one module per command group, all on one typer app."""
 
-from hsplan.cli.app import app, main
+from hsplan.cli import catalog, plan, regions, schema, validate
+from hsplan.cli.base import app
+from hsplan.cli.main import main
 
-__all__ = ["app", "main"]
+__all__ = ["app", "catalog", "main", "plan", "regions", "schema", "validate"]

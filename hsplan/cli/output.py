@@ -85,3 +85,51 @@ def build_progress(description: str) -> Iterator[Callable[[int, int], None]]:
             bar.update(task, completed=done, total=total)
 
         yield update
+
+
+#: Seconds between two refreshes of the live planning line.
+LIVE_PERIOD = 0.1
+
+
+@contextmanager
+def live_planning(
+    title: str, time_budget: float | None, max_samples: int | None, *, enabled: bool
+) -> Iterator[Callable[[Any], None] | None]:
+    """An observer of :class:`hsplan.planning.Progress` drawing one live line on stderr
+    (elapsed against the budget, samples, vertices, goals, best cost, solutions), refreshed
+    every 0.1 s; None (no display) unless ``enabled`` and stderr is a terminal."""
+    if not enabled or not sys.stderr.isatty():
+        yield None
+        return
+    from time import perf_counter
+
+    from rich.progress import BarColumn, Progress, TextColumn
+
+    with Progress(
+        TextColumn(title),
+        BarColumn(),
+        TextColumn("{task.fields[line]}"),
+        console=error_console(),
+        transient=True,
+        auto_refresh=False,
+    ) as bar:
+        total = time_budget if time_budget is not None else float(max_samples or 1)
+        task = bar.add_task(title, total=total, line="starting")
+        last = [0.0]
+
+        def observe(progress: Any) -> None:
+            now = perf_counter()
+            if now - last[0] < LIVE_PERIOD:
+                return
+            last[0] = now
+            budget = f"{progress.elapsed:.1f} / {time_budget:g} s" if time_budget else ""
+            best = f"{progress.best_cost:.3f}" if progress.best_cost is not None else "-"
+            line = (
+                f"{budget}  {progress.samples:,} samples  {progress.vertices:,} vertices  "
+                f"{progress.goals} goals  best cost {best} ({progress.solutions} solutions)"
+            )
+            done = progress.elapsed if time_budget is not None else progress.samples
+            bar.update(task, completed=min(done, total), line=line)
+            bar.refresh()
+
+        yield observe

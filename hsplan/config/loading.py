@@ -2,40 +2,23 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any, TypeVar
 
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from hsplan.config.data import config_names, find_config
 from hsplan.config.robot import RobotConfig
 from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, UnknownNameError
 
 M = TypeVar("M", bound=BaseModel)
 
-#: Environment variable naming a folder that holds ``robots/`` (and later ``planners/``).
-CONFIG_DIR_ENV = "HSPLAN_CONFIG_DIR"
-
-
-def config_dir() -> Path:
-    """The configuration folder: ``$HSPLAN_CONFIG_DIR`` or the ``configs/`` beside the package."""
-    env = os.environ.get(CONFIG_DIR_ENV)
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[2] / "configs"
-
-
-def robot_config_dir() -> Path:
-    """Folder of the named robot configs."""
-    return config_dir() / "robots"
-
 
 def robot_names() -> list[str]:
-    """Names of the robot configs in :func:`robot_config_dir`, sorted."""
-    folder = robot_config_dir()
-    return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
+    """Names of the robot configs found (``$HSPLAN_CONFIG_DIR``, ``./configs``, bundled)."""
+    return list(config_names("robots"))
 
 
 def _line_index(node: yaml.Node, prefix: tuple[Any, ...], out: dict[tuple[Any, ...], int]) -> None:
@@ -147,10 +130,10 @@ def resolve_robot_path(
         if not path.is_file():
             raise ConfigError(f"field 'robot': robot config file {path} not found", source=source)
         return path
-    path = robot_config_dir() / f"{reference}.yaml"
-    if not path.is_file():
+    found = find_config("robots", reference)
+    if found is None:
         raise UnknownNameError("robot", reference, robot_names(), source=source, field="robot")
-    return path
+    return found[0]
 
 
 def load_robot_config(

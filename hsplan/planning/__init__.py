@@ -8,7 +8,7 @@ import numpy as np
 
 from hsplan.planning.lazyprm import VERIFY_FACTOR
 from hsplan.planning.registry import make_planner, planner_names
-from hsplan.planning.result import Budget, PlanResult, PlanStatus
+from hsplan.planning.result import Budget, Observer, PlanResult, PlanStatus, Progress
 from hsplan.planning.verify import first_invalid_segment
 from hsplan.problem import Problem
 from hsplan.robot.ik import pose_error
@@ -20,6 +20,7 @@ def plan(
     budget: Budget,
     seed: int = 0,
     overrides: Mapping[str, object] | None = None,
+    observer: Observer | None = None,
 ) -> PlanResult:
     """Run a registered planner and re-check its path before anyone sees it.
 
@@ -28,7 +29,7 @@ def plan(
     resolution; otherwise the result is not a success.
     """
     instance = make_planner(planner, overrides)
-    result = instance.solve(problem, budget, seed)
+    result = instance.solve(problem, budget, seed, observer)
     if result.status is PlanStatus.SUCCESS and result.path is not None:
         path = np.asarray(result.path.waypoints)
         resolution = float(getattr(instance.params, "resolution", 0.01)) / VERIFY_FACTOR
@@ -58,4 +59,4 @@ def _path_problem(problem: Problem, path: np.ndarray, resolution: float) -> str:
     return ""
 
 
-__all__ = ["Budget", "PlanResult", "PlanStatus", "plan", "planner_names"]
+__all__ = ["Budget", "Observer", "PlanResult", "PlanStatus", "Progress", "plan", "planner_names"]

@@ -9,7 +9,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from hsplan.planning.lazyprm import VERIFY_FACTOR, EngineOutcome
-from hsplan.planning.result import Budget, PlanPath, PlanResult, PlanStatus
+from hsplan.planning.result import Budget, Observer, PlanPath, PlanResult, PlanStatus
 from hsplan.problem import Problem
 
 
@@ -64,8 +64,11 @@ class Planner(ABC):
         self.params = params if params is not None else self.Params()
 
     @abstractmethod
-    def solve(self, problem: Problem, budget: Budget, seed: int) -> PlanResult:
-        """Plan from ``problem.start`` to a configuration reaching ``problem.goal_pose``."""
+    def solve(
+        self, problem: Problem, budget: Budget, seed: int, observer: Observer | None = None
+    ) -> PlanResult:
+        """Plan from ``problem.start`` to a configuration reaching ``problem.goal_pose``;
+        ``observer`` receives progress snapshots while it runs."""
 
 
 def result_from_outcome(
@@ -97,6 +100,7 @@ def result_from_outcome(
         counters=outcome.counters,
         path=path,
         verification_resolution=resolution / VERIFY_FACTOR if found else None,
+        stopped_by=outcome.stopped_by,
     )
     result._vertex_xy = outcome.vertex_xy
     result._vertex_tags = outcome.vertex_tags

@@ -15,7 +15,7 @@ from hsplan.planning.base import LazyPRMParams, Planner, result_from_outcome
 from hsplan.planning.goals import goal_source
 from hsplan.planning.lazyprm import LazyPRMStar, warm_up
 from hsplan.planning.parts import KNearestConnector, UniformSampler, k_rrg_default
-from hsplan.planning.result import Budget, PlanResult
+from hsplan.planning.result import Budget, Observer, PlanResult
 from hsplan.problem import Problem
 
 
@@ -28,7 +28,9 @@ class CoupledPlanner(Planner):
     summary = "LazyPRM* with uniform sampling of the full base+arm space (one goal, or multi)"
     Params = CoupledParams
 
-    def solve(self, problem: Problem, budget: Budget, seed: int) -> PlanResult:
+    def solve(
+        self, problem: Problem, budget: Budget, seed: int, observer: Observer | None = None
+    ) -> PlanResult:
         params = self.params
         assert isinstance(params, CoupledParams)
         k_rrg = params.k_rrg if params.k_rrg is not None else k_rrg_default(problem.robot.dof)
@@ -49,5 +51,5 @@ class CoupledPlanner(Planner):
             search=params.search,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
         )
-        outcome = engine.run(budget, rng, started=started)
+        outcome = engine.run(budget, rng, started=started, observer=observer)
         return result_from_outcome(self, problem, budget, seed, outcome, params.resolution)

@@ -23,7 +23,7 @@ from hsplan.planning.goals import goal_source
 from hsplan.planning.harmonious_parts import TAG_MANIPULATION, HarmoniousSampler, make_connector
 from hsplan.planning.lazyprm import LazyPRMStar, warm_up
 from hsplan.planning.parts import k_rrg_default
-from hsplan.planning.result import Budget, PlanResult, RegionStats
+from hsplan.planning.result import Budget, Observer, PlanResult, RegionStats
 from hsplan.problem import Problem
 from hsplan.regions.inverse import InverseReachability
 from hsplan.regions.reachability import load_or_build
@@ -72,7 +72,9 @@ class HarmoniousPlanner(Planner):
     )
     Params = HarmoniousParams
 
-    def solve(self, problem: Problem, budget: Budget, seed: int) -> PlanResult:
+    def solve(
+        self, problem: Problem, budget: Budget, seed: int, observer: Observer | None = None
+    ) -> PlanResult:
         params = self.params
         assert isinstance(params, HarmoniousParams)
         warm_up()  # compiled kernels load before the clock starts, as for every planner
@@ -130,7 +132,7 @@ class HarmoniousPlanner(Planner):
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
             start_tag=int(sampler.tags(problem.start[None])[0]),
         )
-        outcome = engine.run(budget, rng, started=started)
+        outcome = engine.run(budget, rng, started=started, observer=observer)
         outcome.counters.time_regions = time_regions
         tags = outcome.vertex_tags
         in_m = int((tags == TAG_MANIPULATION).sum()) if tags is not None else 0

@@ -308,13 +308,7 @@ def query(
             if da <= worst:
                 stack[top], stack_d[top] = a, da
                 top += 1
-        for t in range(size, k):
-            out_d[r, t], out_i[r, t] = np.inf, -1
-        for t in range(size - 1, -1, -1):  # heap sort: the worst goes last
-            out_d[r, t], out_i[r, t] = np.sqrt(heap_d[0]), heap_i[0]
-            if t > 0:
-                heap_d[0], heap_i[0] = heap_d[t], heap_i[t]
-                _sift_root(heap_d, heap_i, t)
+        _drain(heap_d, heap_i, size, k, out_d[r], out_i[r])
     return out_i, out_d
 
 
@@ -336,7 +330,9 @@ def query_split(
     ``member`` (stored points,) splits the points in two sets. Each set keeps its own heap;
     a box is skipped only when it is farther than both sets' k-th best, so each set's answer
     is exactly what :func:`query` over that set alone returns (rows sorted by distance, then
-    index; -1 / inf where a set has fewer points within ``radius``).
+    index; -1 / inf where a set has fewer points within ``radius``). The descent is
+    :func:`query`'s, with two heaps: kept apart so that the hot single-set query pays for no
+    set test.
     """
     ordered, perm, start, end, split_dim, left, right, lower, upper = tree
     m = queries.shape[0]
@@ -422,7 +418,8 @@ def _split_bound(heap_d: np.ndarray, size: np.ndarray, ks: np.ndarray, reach: fl
 def _drain(
     heap_d: np.ndarray, heap_i: np.ndarray, size: int, k: int, out_d: np.ndarray, out_i: np.ndarray
 ) -> None:
-    """Heap sort into rows sorted by distance, then index, padded with inf / -1."""
+    """Heap sort into rows sorted by distance, then index (the worst goes last), padded
+    with inf / -1."""
     for t in range(size, k):
         out_d[t], out_i[t] = np.inf, -1
     for t in range(size - 1, -1, -1):

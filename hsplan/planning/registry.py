@@ -13,7 +13,8 @@ from pathlib import Path
 import yaml
 from pydantic import ValidationError
 
-from hsplan.config.loading import config_dir, load_yaml_mapping
+from hsplan.config.data import find_config
+from hsplan.config.loading import load_yaml_mapping
 from hsplan.errors import ConfigError, UnknownNameError
 from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.coupled import CoupledPlanner
@@ -37,8 +38,10 @@ def planner_class(name: str) -> type[Planner]:
         raise UnknownNameError("planner", name, PLANNERS, field="--planner") from None
 
 
-def planner_config_path(name: str) -> Path:
-    return config_dir() / "planners" / f"{name}.yaml"
+def planner_config_path(name: str) -> Path | None:
+    """The planner's parameter file (``$HSPLAN_CONFIG_DIR``, ``./configs``, bundled), if any."""
+    found = find_config("planners", name)
+    return found[0] if found is not None else None
 
 
 def parse_overrides(items: list[str]) -> dict[str, object]:
@@ -60,7 +63,7 @@ def resolve_params(name: str, overrides: Mapping[str, object] | None = None) -> 
     cls = planner_class(name)
     data: dict[str, object] = {}
     path = planner_config_path(name)
-    if path.is_file():
+    if path is not None:
         data.update(load_yaml_mapping(path))
     valid = sorted(cls.Params.model_fields)
     for key in overrides or {}:
@@ -73,7 +76,7 @@ def resolve_params(name: str, overrides: Mapping[str, object] | None = None) -> 
         problems = "; ".join(
             f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in exc.errors()
         )
-        origin = f"defaults < {path} < --set" if path.is_file() else "defaults < --set"
+        origin = f"defaults < {path} < --set" if path is not None else "defaults < --set"
         raise ConfigError(
             f"invalid parameters of planner '{name}' ({origin}): {problems} "
             f"(valid parameters: {', '.join(valid)})"

@@ -6,8 +6,10 @@ named :class:`PlanStatus` in the manner of MoveIt's error codes, never ``None``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
@@ -30,12 +32,17 @@ class PlanStatus(StrEnum):
 
 
 class Budget(BaseModel):
-    """When to stop: wall-clock seconds and/or a cap on drawn samples (whichever comes first)."""
+    """When to stop: wall-clock seconds and/or a cap on drawn samples (whichever comes first),
+    or earlier at the first solution (``first``) or once a path costs at most ``cost``."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     time: float | None = Field(default=None, gt=0, description="Wall-clock limit [s].")
     max_samples: int | None = Field(default=None, gt=0, description="Cap on samples drawn.")
+    first: bool = Field(default=False, description="Stop at the first (re-checked) solution.")
+    cost: float | None = Field(
+        default=None, gt=0, description="Stop once the best path costs at most this."
+    )
 
     def model_post_init(self, __context: object) -> None:
         if self.time is None and self.max_samples is None:
@@ -109,6 +116,24 @@ class RegionStats(BaseModel):
     vertices_base: int  #: roadmap vertices tagged R_b
 
 
+#: Why planning stopped: the time limit, the sample cap, the first solution (``first``), a
+#: path within the ``cost`` target, or an interruption (Ctrl-C).
+StopReason = Literal["time", "samples", "first", "cost", "interrupt"]
+
+
+@dataclass(frozen=True)
+class Progress:
+    """A snapshot of a planner at work, for live displays (:func:`hsplan.planning.plan`'s
+    ``observer`` gets one after every batch of samples)."""
+
+    elapsed: float  #: [s] since the planner's clock started
+    samples: int
+    vertices: int
+    goals: int
+    best_cost: float | None
+    solutions: int  #: improvements found so far
+
+
 class PlanResult(BaseModel):
     """Everything ``hsplan plan`` writes."""
 
@@ -127,7 +152,12 @@ class PlanResult(BaseModel):
     path: PlanPath | None = None
     verification_resolution: float | None = None  #: resolution of the final path re-check
     regions: RegionStats | None = None  #: region-guided planners only
+    stopped_by: StopReason | None = None  #: why planning stopped (None: it never started)
     #: Base positions (n, 2) and region tags (n,) of the roadmap's vertices, for plots; not
     #: serialised.
     _vertex_xy: Any = PrivateAttr(default=None)
     _vertex_tags: Any = PrivateAttr(default=None)
+
+
+#: What receives :class:`Progress` snapshots.
+Observer = Callable[[Progress], None]

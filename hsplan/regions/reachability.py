@@ -64,9 +64,10 @@ def default_cache_dir() -> Path:
 
 
 def robot_fingerprint(robot: RobotModel, params: ReachabilityParams) -> str:
-    """Hash of everything the map depends on: config, URDF, SRDF, parameters, format."""
+    """Hash of everything the map depends on: config (not its description), URDF, SRDF,
+    parameters, format."""
     digest = hashlib.sha256()
-    digest.update(robot.config.model_dump_json().encode())
+    digest.update(robot.config.model_dump_json(exclude={"description"}).encode())
     for path in (robot.urdf_path, robot.srdf_path):
         if path is not None:
             digest.update(Path(path).read_bytes())

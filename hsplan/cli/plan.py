@@ -1,0 +1,243 @@
+"""`hsplan plan` and `hsplan planners`: plan a scene with a registered planner."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from hsplan.cli.base import Table, app
+from hsplan.cli.output import (
+    EXIT_BAD_INPUT,
+    build_progress,
+    console,
+    live_planning,
+    print_json,
+    report_error,
+    user_errors,
+)
+from hsplan.config.data import resolve_scene
+from hsplan.errors import (
+    ConfigError,
+    GoalUnreachableError,
+    HsplanError,
+    ProblemError,
+    StartInCollisionError,
+)
+from hsplan.problem import load_problem
+
+DEFAULT_PLANNER = "coupled"
+
+
+@app.command()
+def plan(
+    scene: Annotated[
+        str,
+        typer.Argument(
+            help="Scene YAML file, or the name of a bundled scene (`hsplan scenes`).",
+            show_default=False,
+        ),
+    ],
+    planner: Annotated[
+        str, typer.Option(help="Planner name (see `hsplan planners`).")
+    ] = DEFAULT_PLANNER,
+    time: Annotated[
+        float | None,
+        typer.Option(
+            "--time",
+            min=0.001,
+            help="Wall-clock budget [s] (default 30 without --max-samples).",
+        ),
+    ] = None,
+    max_samples: Annotated[
+        int | None, typer.Option(min=1, help="Cap on samples drawn (deterministic budget).")
+    ] = None,
+    first: Annotated[
+        bool, typer.Option("--first", help="Stop at the first solution (after its re-check).")
+    ] = False,
+    cost: Annotated[
+        float | None,
+        typer.Option("--cost", min=0.0, help="Stop once the best path costs at most COST."),
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Seed of every random choice.")] = 0,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Result JSON file (default results/<scene>-<planner>-<seed>.json)."),
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Also write a top-down PNG of the result.")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Planner parameter override KEY=VALUE (repeatable)."),
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the result JSON instead of a summary.")
+    ] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No live progress and no summary.")
+    ] = False,
+) -> None:
+    """Plan a path for a scene; write the path and statistics as JSON.
+
+    Stops at the time limit or sample cap, or earlier with --first or --cost; the result
+    records why (`stopped_by`). Exit code 0: path found; 1: no path within the budget; 2: bad
+    input or a problem that cannot be planned (start invalid, goal unreachable).
+    """
+    from hsplan.planning import Budget, PlanResult, PlanStatus
+    from hsplan.planning import plan as run_plan
+    from hsplan.planning.registry import parse_overrides, resolve_params
+
+    with user_errors():
+        scene_path = resolve_scene(scene)
+        overrides = parse_overrides(set_ or [])
+        params = resolve_params(planner, overrides)
+        if cost is not None and cost <= 0:
+            raise ConfigError(f"--cost must be positive, got {cost}")
+        budget = Budget(
+            time=time if time is not None or max_samples is not None else 30.0,
+            max_samples=max_samples,
+            first=first,
+            cost=cost,
+        )
+    try:
+        with build_progress("reachability map (first use)") as progress:
+            problem = load_problem(scene_path, seed=seed, progress=progress)
+    except ProblemError as error:
+        report_error(error)
+        status = (
+            PlanStatus.INVALID_START
+            if isinstance(error, StartInCollisionError)
+            else (
+                PlanStatus.GOAL_UNREACHABLE
+                if isinstance(error, GoalUnreachableError)
+                else PlanStatus.INVALID_INPUT
+            )
+        )
+        failed = PlanResult(
+            scene=scene_path.stem,
+            robot="",
+            planner=planner,
+            parameters=params.model_dump(),
+            seed=seed,
+            budget=budget,
+            status=status,
+            message=str(error),
+        )
+        with user_errors():
+            _emit(failed, out, scene_path.stem, as_json)
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    except HsplanError as error:
+        report_error(error)
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    with user_errors():
+        title = f"{problem.name} / {planner}"
+        live = live_planning(title, budget.time, budget.max_samples, enabled=not (quiet or as_json))
+        with live as observer:
+            result = run_plan(problem, planner, budget, seed, overrides, observer)
+        target = _emit(result, out, problem.name, as_json)
+        if plot is not None:
+            from hsplan.plot import plot_plan
+
+            plot_plan(problem, result, plot)
+    if not (as_json or quiet):
+        _print_plan(result, target, plot)
+    raise typer.Exit(result.status.exit_code)
+
+
+def _emit(result: Any, out: Path | None, scene_name: str, as_json: bool) -> Path:
+    from hsplan.io import write_atomic
+
+    target = (
+        out
+        if out is not None
+        else Path("results") / f"{scene_name}-{result.planner}-{result.seed}.json"
+    )
+    text = result.model_dump_json(indent=2)
+    write_atomic(target, text + "\n")
+    if as_json:
+        typer.echo(text)
+    return target
+
+
+def _print_plan(result: Any, target: Path, plot: Path | None) -> None:
+    out = console()
+    c = result.counters
+    out.print(
+        f"{result.scene} / {result.planner} / seed {result.seed}: {result.status.value}"
+        + (f" (stopped by {result.stopped_by})" if result.stopped_by else ""),
+        markup=False,
+    )
+    if result.initial_solution_time is not None:
+        out.print(
+            f"  initial solution {result.initial_solution_time:.2f} s, final cost {result.final_cost:.3f} "
+            f"after {len(result.cost_trace)} improvements",
+            markup=False,
+        )
+    out.print(
+        f"  {c.samples} samples, {c.vertices} vertices, {c.edges} edges, {c.edge_checks} edges checked "
+        f"({c.invalid_edges} invalid), {c.searches} searches in {c.time_total:.2f} s",
+        markup=False,
+    )
+    out.print(
+        f"  {c.edges_rejected} candidate edges rejected by the floor filter; edge states checked "
+        f"{c.edge_states}, skipped by early exit {c.edge_states_saved}; "
+        f"{c.expansions} search expansions",
+        markup=False,
+    )
+    shares = c.shares()
+    out.print(
+        f"  time: collision {c.time_collision:.2f} s ({shares['collision']:.0%}), "
+        f"nearest neighbours {c.time_nearest:.2f} s ({shares['nearest']:.0%}), "
+        f"search {c.time_search:.2f} s ({shares['search']:.0%}), "
+        f"sampling {c.time_sampling:.2f} s ({shares['sampling']:.0%}), "
+        f"goals {c.time_goals:.2f} s ({shares['goals']:.0%}), "
+        f"setup {c.time_setup:.2f} s ({shares['setup']:.0%}), "
+        f"bookkeeping {c.time_bookkeeping:.2f} s ({shares['bookkeeping']:.0%})",
+        markup=False,
+    )
+    if result.regions is not None:
+        r = result.regions
+        out.print(
+            f"  regions ({r.source}): {r.time:.2f} s on the planning clock, R_m {r.manipulation_cells} "
+            f"of {r.manipulation_cells + r.base_cells} cells (PMF mass {r.manipulation_mass:.2f}); "
+            f"vertices R_m {r.vertices_manipulation}, R_b {r.vertices_base}; {c.goals} goals",
+            markup=False,
+        )
+    out.print(f"  result: {target}" + (f", plot: {plot}" if plot else ""), markup=False)
+
+
+@app.command()
+def planners(
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
+) -> None:
+    """List the registered planners with their parameters and defaults."""
+    from hsplan.planning.registry import PLANNERS, planner_config_path, resolve_params
+
+    rows: list[dict[str, Any]] = []
+    with user_errors():
+        for name, cls in PLANNERS.items():
+            params = resolve_params(name)
+            rows.append(
+                {
+                    "name": name,
+                    "summary": cls.summary,
+                    "config": str(planner_config_path(name)),
+                    "parameters": {
+                        key: {"value": getattr(params, key), "description": field.description or ""}
+                        for key, field in cls.Params.model_fields.items()
+                    },
+                }
+            )
+    if as_json:
+        print_json(rows)
+        return
+    table = Table(title="planners")
+    for column in ("name", "parameter", "value", "description"):
+        table.add_column(column)
+    for row in rows:
+        table.add_row(row["name"], "", "", row["summary"])
+        for key, spec in row["parameters"].items():
+            table.add_row("", key, str(spec["value"]), spec["description"])
+    console().print(table)

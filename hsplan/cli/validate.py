@@ -1,0 +1,121 @@
+"""`hsplan validate`: load scenes, resolve their goals, report what each problem is."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from time import perf_counter
+from typing import Annotated, Any
+
+import typer
+
+from hsplan.cli.base import Table, app
+from hsplan.cli.output import (
+    EXIT_BAD_INPUT,
+    build_progress,
+    console,
+    print_json,
+    report_error,
+)
+from hsplan.config.data import resolve_scene
+from hsplan.config.loading import (
+    load_robot_config,
+    load_scene,
+)
+from hsplan.errors import (
+    HsplanError,
+)
+from hsplan.problem import Problem, build_problem
+from hsplan.robot.model import RobotModel
+
+
+def problem_summary(problem: Problem, seconds: float) -> dict[str, Any]:
+    """What ``hsplan validate`` reports for one scene (JSON-ready)."""
+    goal = problem.goal_resolution
+    return {
+        "scene": problem.name,
+        "file": str(problem.scene_path) if problem.scene_path else None,
+        "robot": problem.robot.name,
+        "dof": problem.robot.dof,
+        "obstacles": len(problem.scene.obstacles),
+        "collision_pairs": problem.checker.pair_count,
+        "start_valid": True,
+        "start": problem.start.tolist(),
+        "goal_method": goal.method,
+        "goal_base_samples": goal.base_samples,
+        "goal_position_error_m": goal.position_error,
+        "goal_orientation_error_rad": goal.orientation_error,
+        "goal": problem.goal.tolist(),
+        "joint_names": problem.robot.joint_names,
+        "seconds": seconds,
+    }
+
+
+@app.command()
+def validate(
+    scenes: Annotated[
+        list[str],
+        typer.Argument(
+            help="Scene YAML files or names of bundled scenes (`hsplan scenes`).",
+            show_default=False,
+        ),
+    ],
+    seed: Annotated[int, typer.Option(help="Seed of goal resolution by IK.")] = 0,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print JSON instead of a summary.")
+    ] = False,
+) -> None:
+    """Load each scene and its robot, check the start and resolve the goal."""
+    robots: dict[Path, RobotModel] = {}
+    records: list[dict[str, Any]] = []
+    failures = 0
+    for reference in scenes:
+        start = perf_counter()
+        path = Path(reference)
+        try:
+            path = resolve_scene(reference)
+            scene = load_scene(path)
+            config, config_path = load_robot_config(
+                scene.robot, relative_to=path.parent, source=path
+            )
+            key = config_path.resolve()
+            if key not in robots:
+                robots[key] = RobotModel(config, config_path)
+            with build_progress("reachability map (first use)") as progress:
+                problem = build_problem(
+                    scene, path, seed=seed, robot=robots[key], progress=progress
+                )
+        except HsplanError as error:
+            failures += 1
+            records.append(
+                {"file": str(path), "error": str(error), "error_type": type(error).__name__}
+            )
+            if not as_json:
+                report_error(error)
+            continue
+        records.append(problem_summary(problem, perf_counter() - start))
+    if as_json:
+        print_json(records)
+    else:
+        _print_validation([r for r in records if "error" not in r])
+    if failures:
+        raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def _print_validation(records: list[dict[str, Any]]) -> None:
+    if not records:
+        return
+    table = Table(title="hsplan validate", show_lines=False)
+    for column in ("scene", "robot", "DoF", "obstacles", "start", "goal", "time (s)"):
+        table.add_column(column)
+    for r in records:
+        goal = f"found ({r['goal_method']}, {r['goal_base_samples']} base poses)"
+        table.add_row(
+            r["scene"],
+            r["robot"],
+            str(r["dof"]),
+            str(r["obstacles"]),
+            "valid",
+            goal,
+            f"{r['seconds']:.2f}",
+        )
+    console().print(table)
