@@ -171,7 +171,7 @@ def test_no_live_progress_off_a_terminal(tmp_path: Path) -> None:
         ["plan", "p1_table", "--max-samples", "400", "--first", "--out", str(tmp_path / "r.json")],
     )
     assert out.exit_code == 0, out.output
-    assert "samples  " not in out.output and "best cost" not in out.output
+    assert "best cost" not in out.output and "solutions)" not in out.output
     result = json.loads((tmp_path / "r.json").read_text())
     assert result["stopped_by"] in ("first", "samples")
     quiet = runner.invoke(

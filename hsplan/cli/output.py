@@ -107,7 +107,7 @@ def live_planning(
 
     with Progress(
         TextColumn(title),
-        BarColumn(),
+        BarColumn(bar_width=12),
         TextColumn("{task.fields[line]}"),
         console=error_console(),
         transient=True,
@@ -122,11 +122,11 @@ def live_planning(
             if now - last[0] < LIVE_PERIOD:
                 return
             last[0] = now
-            budget = f"{progress.elapsed:.1f} / {time_budget:g} s" if time_budget else ""
+            budget = f"{progress.elapsed:.1f}/{time_budget:g} s " if time_budget else ""
             best = f"{progress.best_cost:.3f}" if progress.best_cost is not None else "-"
             line = (
-                f"{budget}  {progress.samples:,} samples  {progress.vertices:,} vertices  "
-                f"{progress.goals} goals  best cost {best} ({progress.solutions} solutions)"
+                f"{budget}{progress.samples:,} samples {progress.vertices:,} vertices "
+                f"{progress.goals} goals best cost {best} ({progress.solutions} solutions)"
             )
             done = progress.elapsed if time_budget is not None else progress.samples
             bar.update(task, completed=min(done, total), line=line)
