@@ -107,11 +107,11 @@ def resolve_scene(reference: str | Path, *, option: str = "SCENE") -> Path:
 
 def scene_catalog() -> list[dict[str, str]]:
     """Name, first sentence of the description, robot and file of every bundled scene."""
-    import yaml
+    from hsplan.config.loading import load_yaml_mapping
 
     rows = []
     for name, path in bundled_scenes().items():
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        data = load_yaml_mapping(path)
         description = " ".join(str(data.get("description", "")).split())
         first = description.split(". ")[0].rstrip(".")
         rows.append(

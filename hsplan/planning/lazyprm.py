@@ -212,7 +212,7 @@ class LazyPRMStar:
             self.goal_ids.append(v)
             self.counters.goals = len(self.goal_ids)
             if self.incremental:  # the heuristic changed everywhere: restart the search
-                self.lpa.set_goals(np.array(self.goal_ids), h.copy())
+                self.lpa.set_goals(np.array(self.goal_ids), h)
 
     # --- edges and search -------------------------------------------------------------------
 

@@ -63,11 +63,15 @@ class BaseGrid:
     def sample_in(self, cells: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """One uniform base pose (x, y, theta) inside each cell (N, 3) of indices."""
         cells = np.atleast_2d(cells)
-        u = rng.random((len(cells), 3))
-        x = self.x0 + self.resolution * (cells[:, 0] + u[:, 0])
-        y = self.y0 + self.resolution * (cells[:, 1] + u[:, 1])
-        t = -np.pi + self.theta_resolution * (cells[:, 2] + u[:, 2])
-        return np.column_stack([x, y, t])
+        return self.poses_at(cells, rng.random((len(cells), 3)))
+
+    def poses_at(self, cells: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Base poses (..., 3) at fractions ``u`` (..., 3) in [0, 1) of cells (N, 3) of
+        indices along each axis (``u`` broadcasts against the cells: 0.5 is the centre)."""
+        x = self.x0 + self.resolution * (cells[:, 0] + u[..., 0])
+        y = self.y0 + self.resolution * (cells[:, 1] + u[..., 1])
+        t = -np.pi + self.theta_resolution * (cells[:, 2] + u[..., 2])
+        return np.stack([x, y, t], axis=-1)
 
 
 def planar_poses(base: np.ndarray) -> np.ndarray:

@@ -76,18 +76,11 @@ def inverse_reachability(
     )
     # Flat indices of the near cells, in the grid's (i, j, k) order.
     idx = (near_xy[:, None] * grid.nt + np.arange(grid.nt)).ravel()
-    i, j, k = np.unravel_index(idx, grid.shape)
+    cells = np.column_stack(np.unravel_index(idx, grid.shape))
     # The cells' centres, then probes - 1 uniform draws inside each (one array of uniforms,
     # the same stream as one draw per probe).
     u = np.concatenate([np.full((1, len(idx), 3), 0.5), rng.random((probes - 1, len(idx), 3))])
-    poses = np.stack(
-        [
-            grid.x0 + grid.resolution * (i + u[..., 0]),
-            grid.y0 + grid.resolution * (j + u[..., 1]),
-            -np.pi + grid.theta_resolution * (k + u[..., 2]),
-        ],
-        axis=-1,
-    ).reshape(-1, 3)
+    poses = grid.poses_at(cells, u).reshape(-1, 3)
     scores, _ = reach.lookup_target(poses, target)
     total[idx] = scores.reshape(probes, len(idx)).sum(axis=0)
     scores = (total / probes).reshape(grid.shape)

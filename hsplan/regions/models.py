@@ -80,15 +80,26 @@ class SphereModel:
 
 
 @njit(cache=True)
-def _box_gap2(
-    rot_t: np.ndarray, origin: np.ndarray, half: np.ndarray, o: int, x: float, y: float, z: float
+def _placed_gap2(
+    rot_t: np.ndarray,
+    origin: np.ndarray,
+    half: np.ndarray,
+    o: int,
+    x: float,
+    y: float,
+    c: float,
+    s: float,
+    local: np.ndarray,
 ) -> float:
-    """Squared distance from (x, y, z) to the box of obstacle ``o`` (before its rounding)."""
-    dx, dy, dz = x - origin[o, 0], y - origin[o, 1], z - origin[o, 2]
+    """Squared distance to the box of obstacle ``o`` (before its rounding) from the point
+    ``local`` (3,) of a model placed at base (x, y) with heading cosine / sine (c, s)."""
+    dx = x + c * local[0] - s * local[1] - origin[o, 0]
+    dy = y + s * local[0] + c * local[1] - origin[o, 1]
+    dz = local[2] - origin[o, 2]
     total = 0.0
     for i in range(3):
-        local = rot_t[o, i, 0] * dx + rot_t[o, i, 1] * dy + rot_t[o, i, 2] * dz
-        excess = abs(local) - half[o, i]
+        along = rot_t[o, i, 0] * dx + rot_t[o, i, 1] * dy + rot_t[o, i, 2] * dz
+        excess = abs(along) - half[o, i]
         if excess > 0.0:
             total += excess * excess
     return total
@@ -129,34 +140,11 @@ def _collides(
             if (origin[o, 0] - x) ** 2 + (origin[o, 1] - y) ** 2 > gap * gap:
                 continue
             for g in range(len(coarse_radii)):
-                cx, cy = coarse_centers[g, 0], coarse_centers[g, 1]
-                d = (
-                    np.sqrt(
-                        _box_gap2(
-                            rot_t,
-                            origin,
-                            half,
-                            o,
-                            x + c * cx - s * cy,
-                            y + s * cx + c * cy,
-                            coarse_centers[g, 2],
-                        )
-                    )
-                    - rho[o]
-                )
-                if d > coarse_radii[g] - shrink:
+                gap2 = _placed_gap2(rot_t, origin, half, o, x, y, c, s, coarse_centers[g])
+                if np.sqrt(gap2) - rho[o] > coarse_radii[g] - shrink:
                     continue
                 for f in range(starts[g], ends[g]):
-                    fx, fy = centers[f, 0], centers[f, 1]
-                    sq = _box_gap2(
-                        rot_t,
-                        origin,
-                        half,
-                        o,
-                        x + c * fx - s * fy,
-                        y + s * fx + c * fy,
-                        centers[f, 2],
-                    )
+                    sq = _placed_gap2(rot_t, origin, half, o, x, y, c, s, centers[f])
                     r = max(radii[f] - shrink, 0.0) + rho[o]
                     if sq <= r * r:
                         out[p] = True

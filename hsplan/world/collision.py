@@ -35,6 +35,7 @@ import math
 import weakref
 from dataclasses import dataclass, field
 from time import perf_counter
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -226,13 +227,16 @@ class CollisionChecker:
         """(N, obstacles) mask: the obstacles the robot may reach standing at base poses
         (N, 3) [m, rad] in any arm configuration (a conservative floor-grid lookup)."""
         base = np.atleast_2d(base)
-        c, s = np.cos(base[:, 2]), np.sin(base[:, 2])
-        ax = base[:, 0] + c * self._anchor[0] - s * self._anchor[1]
-        ay = base[:, 1] + s * self._anchor[0] + c * self._anchor[1]
+        ax, ay = self._floor_anchor(base[:, 0], base[:, 1], np.cos(base[:, 2]), np.sin(base[:, 2]))
+        return self._reach_grid.lookup(np.column_stack([ax, ay]))
+
+    def _floor_anchor(self, x: Any, y: Any, cos_t: Any, sin_t: Any) -> tuple[Any, Any]:
+        """World floor position of the reach sphere's centre for base (x, y, theta): python
+        floats (the one-state check) or arrays alike. world = root (Rz(theta) anchor + (x, y))."""
+        ax = x + cos_t * self._anchor[0] - sin_t * self._anchor[1]
+        ay = y + sin_t * self._anchor[0] + cos_t * self._anchor[1]
         r00, r01, r10, r11, tx, ty = self._root_xy
-        return self._reach_grid.lookup(
-            np.column_stack([r00 * ax + r01 * ay + tx, r10 * ax + r11 * ay + ty])
-        )
+        return r00 * ax + r01 * ay + tx, r10 * ax + r11 * ay + ty
 
     @property
     def tabled_pairs(self) -> int:
@@ -360,12 +364,7 @@ class CollisionChecker:
 
         # Obstacles: the floor grid names the few within reach of the base, if any.
         if self.field.count:
-            ax = x + cos_t * self._anchor[0] - sin_t * self._anchor[1]
-            ay = y + sin_t * self._anchor[0] + cos_t * self._anchor[1]
-            r00, r01, r10, r11, tx, ty = self._root_xy
-            near_obstacles = self._reach_grid.candidates(
-                r00 * ax + r01 * ay + tx, r10 * ax + r11 * ay + ty
-            )
+            near_obstacles = self._reach_grid.candidates(*self._floor_anchor(x, y, cos_t, sin_t))
             if near_obstacles:
                 suspects += self._obstacle_suspects_one(world, near_obstacles)
 

@@ -163,15 +163,6 @@ class ShapeField:
         sq = self._squared_excess(delta[:, 0], delta[:, 1], delta[:, 2], index)
         return np.sqrt(sq) - self.rho[index]
 
-    def touching(
-        self, x: np.ndarray, y: np.ndarray, z: np.ndarray, index: np.ndarray, radius: np.ndarray
-    ) -> np.ndarray:
-        """Whether spheres at (x, y, z) (M,) [m] of ``radius`` (M,) touch the shapes ``index``."""
-        origin = self.origin[index]
-        sq = self._squared_excess(x - origin[:, 0], y - origin[:, 1], z - origin[:, 2], index)
-        reach = radius + self.rho[index]
-        return sq <= reach * reach
-
 
 class ReachGrid:
     """Which obstacles a robot standing somewhere on the floor may reach: a table lookup.
