@@ -43,7 +43,11 @@ def test_planner_path_properties(p1: Problem, planner: str) -> None:
     costs = [point.cost for point in result.cost_trace]
     assert costs == sorted(costs, reverse=True), f"{planner}: cost trace increases"
     assert result.final_cost == pytest.approx(costs[-1])
-    assert result.initial_solution_time == pytest.approx(result.cost_trace[0].time)
+    if result.stages is None:
+        assert result.initial_solution_time == pytest.approx(result.cost_trace[0].time)
+    else:  # staged: the sum of the stages' times to their first paths (the --first wait)
+        assert result.initial_solution_time is not None
+        assert result.initial_solution_time <= result.cost_trace[0].time + 1e-9
 
 
 def _plan(tmp_path: Path, *args: str) -> tuple[int, dict, str]:  # type: ignore[type-arg]

@@ -169,10 +169,24 @@ def _print_plan(result: Any, target: Path, plot: Path | None) -> None:
         + (f" (stopped by {result.stopped_by})" if result.stopped_by else ""),
         markup=False,
     )
+    if result.message:
+        out.print(f"  {result.message}", markup=False)
     if result.initial_solution_time is not None:
         out.print(
             f"  initial solution {result.initial_solution_time:.2f} s, final cost {result.final_cost:.3f} "
             f"after {len(result.cost_trace)} improvements",
+            markup=False,
+        )
+    for stage in result.stages or []:
+        found = (
+            f"first path {stage.initial_solution_time:.2f} s, cost {stage.cost:.3f}"
+            if stage.solved
+            else "no path"
+        )
+        share = f" of {stage.share:.2f} s" if stage.share is not None else ""
+        retry = f" (retry {stage.attempt})" if stage.attempt else ""
+        out.print(
+            f"  stage {stage.name}{retry}: {stage.time:.2f} s{share}, {stage.samples} samples, {found}",
             markup=False,
         )
     out.print(

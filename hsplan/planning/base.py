@@ -19,8 +19,8 @@ class PlannerParams(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
 
-class LazyPRMParams(PlannerParams):
-    """Parameters shared by the planners built on the LazyPRM* engine."""
+class EngineParams(PlannerParams):
+    """Parameters of the LazyPRM* engine, shared by the planners built on it."""
 
     k_rrg: float | None = Field(
         default=None, gt=0, description="k = ceil(k_rrg log(n + 1)); default 1.5 e + e / d."
@@ -39,6 +39,15 @@ class LazyPRMParams(PlannerParams):
         default=True,
         description="Drop candidate edges whose base certainly enters an upright solid obstacle.",
     )
+    search: Literal["incremental", "astar"] = Field(
+        default="incremental",
+        description="Graph search: incremental LPA* repairs the last search; astar starts over.",
+    )
+
+
+class LazyPRMParams(EngineParams):
+    """Engine parameters and the goal source (one goal, or multi-goal) of a full-space planner."""
+
     goals: Literal["single", "multi"] = Field(
         default="single",
         description="One goal configuration, or more drawn during planning (Sec. IV-D).",
@@ -47,10 +56,6 @@ class LazyPRMParams(PlannerParams):
         default=0.01, ge=0, le=1, description="multi: share of samples spent on a new goal."
     )
     max_goals: int = Field(default=50, ge=1, description="multi: most goal configurations.")
-    search: Literal["incremental", "astar"] = Field(
-        default="incremental",
-        description="Graph search: incremental LPA* repairs the last search; astar starts over.",
-    )
 
 
 class Planner(ABC):

@@ -302,12 +302,18 @@ class LazyPRMStar:
         rng: np.random.Generator,
         started: float | None = None,
         observer: Observer | None = None,
+        *,
+        first_by: tuple[float, int] | None = None,
     ) -> EngineOutcome:
         """Plan within ``budget``. ``started`` (a ``perf_counter`` time, default now) is when
         the planner's clock started: the deadline and every reported time count from it, so
         that a planner's own preparation (region identification) is inside the budget.
         ``observer`` gets a :class:`Progress` after every batch. Ctrl-C (KeyboardInterrupt)
-        ends planning with the best path found so far (``stopped_by = "interrupt"``)."""
+        ends planning with the best path found so far (``stopped_by = "interrupt"``).
+        ``first_by = (time, samples)`` gives up early (``stopped_by = "time"``) when no path
+        exists at that ``perf_counter`` time or that many samples (``inf`` / a huge count:
+        never), and otherwise plans on to the budget's end (a decoupled arm stage that may
+        pick another goal base)."""
         t_engine = perf_counter()
         t0 = t_engine if started is None else started
         deadline = t0 + budget.time if budget.time is not None else np.inf
@@ -331,7 +337,16 @@ class LazyPRMStar:
                 if perf_counter() >= deadline:
                     stopped_by = "time"
                     break
+                if best_path is None and first_by is not None:
+                    if perf_counter() >= first_by[0]:
+                        stopped_by = "time"
+                        break
+                    if self.counters.samples >= first_by[1]:
+                        stopped_by = "samples"
+                        break
                 n = int(min(self.batch, cap - self.counters.samples))
+                if best_path is None and first_by is not None:
+                    n = int(min(n, first_by[1] - self.counters.samples))
                 start = perf_counter()
                 rho_goal = self.goal_source.probability  # 0 once the source has all its goals
                 goal_slots = int((rng.random(n) < rho_goal).sum()) if rho_goal > 0 else 0

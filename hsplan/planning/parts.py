@@ -57,6 +57,33 @@ class UniformSampler:
         return qs, np.zeros(n, dtype=int)
 
 
+class SubspaceSampler:
+    """Uniform samples of the entries marked ``free`` (a boolean mask) over their bounds, every
+    other entry held exactly at ``fixed``: the base alone (arm at q_pre) or the arm alone
+    (base at a pose), as the decoupled planner's stages plan."""
+
+    def __init__(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        wraps: np.ndarray,
+        free: np.ndarray,
+        fixed: np.ndarray,
+    ) -> None:
+        self.free = np.asarray(free, dtype=bool)
+        self.fixed = np.asarray(fixed, dtype=float)
+        self.lower = np.asarray(lower, dtype=float)[self.free]
+        self.upper = np.asarray(upper, dtype=float)[self.free]
+        self.wraps = np.asarray(wraps, dtype=bool)[self.free]
+
+    def sample(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+        varied = rng.uniform(self.lower, self.upper, size=(n, len(self.lower)))
+        varied[:, self.wraps] = wrap_angle(varied[:, self.wraps])
+        qs = np.repeat(self.fixed[None], n, axis=0)
+        qs[:, self.free] = varied
+        return qs, np.zeros(n, dtype=int)
+
+
 def k_rrg_default(dof: int) -> float:
     """The authors' k_rrg = 1.5 e + e / d."""
     return 1.5 * math.e + math.e / dof

@@ -18,9 +18,10 @@ from hsplan.config.loading import load_yaml_mapping
 from hsplan.errors import ConfigError, UnknownNameError
 from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.coupled import CoupledPlanner
+from hsplan.planning.decoupled import DecoupledPlanner
 from hsplan.planning.harmonious import HarmoniousPlanner
 
-_REGISTERED: tuple[type[Planner], ...] = (CoupledPlanner, HarmoniousPlanner)
+_REGISTERED: tuple[type[Planner], ...] = (CoupledPlanner, DecoupledPlanner, HarmoniousPlanner)
 PLANNERS: dict[str, type[Planner]] = {
     planner.name: planner for planner in sorted(_REGISTERED, key=lambda p: p.name)
 }

@@ -74,6 +74,12 @@ class Counters(BaseModel):
     time_bookkeeping: float = 0.0  #: the rest: roadmap growth, edge costs, heuristic values
     time_total: float = 0.0  #: everything, from the planner's start (regions included)
 
+    @classmethod
+    def total(cls, parts: list[Counters]) -> Counters:
+        """The work of several engine runs (a decoupled planner's stages) added up."""
+        sums = {name: sum(getattr(c, name) for c in parts) for name in cls.model_fields}
+        return cls.model_validate(sums)
+
     def shares(self) -> dict[str, float]:
         """Share of ``time_total`` [0, 1] in collision checking, nearest neighbours, search,
         sampling, goal drawing, setup (region identification) and bookkeeping."""
@@ -121,6 +127,21 @@ class RegionStats(BaseModel):
 StopReason = Literal["time", "samples", "first", "cost", "interrupt"]
 
 
+class StageReport(BaseModel):
+    """One stage of a staged planner (decoupled): the base alone or the arm alone."""
+
+    name: Literal["tuck", "base", "arm"]  #: arm to q_pre at the start base; base; arm to goal
+    attempt: int = 0  #: 0, or the retry (another goal base pose) this stage belongs to
+    started: float  #: [s] since the planner's clock started
+    time: float  #: [s] spent in the stage
+    share: float | None  #: [s] the stage was allotted (None: no time limit)
+    initial_solution_time: float | None  #: [s] since the stage started; None: none found
+    cost: float | None  #: the stage's best path cost (Eq. 3 metric)
+    samples: int
+    solved: bool
+    stopped_by: StopReason
+
+
 @dataclass(frozen=True)
 class Progress:
     """A snapshot of a planner at work, for live displays (:func:`hsplan.planning.plan`'s
@@ -153,6 +174,7 @@ class PlanResult(BaseModel):
     verification_resolution: float | None = None  #: resolution of the final path re-check
     regions: RegionStats | None = None  #: region-guided planners only
     stopped_by: StopReason | None = None  #: why planning stopped (None: it never started)
+    stages: list[StageReport] | None = None  #: staged planners (decoupled) only
     #: Base positions (n, 2) and region tags (n,) of the roadmap's vertices, for plots; not
     #: serialised.
     _vertex_xy: Any = PrivateAttr(default=None)
