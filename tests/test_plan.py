@@ -15,6 +15,7 @@ from hsplan.planning.lazyprm import VERIFY_FACTOR
 from hsplan.planning.verify import first_invalid_segment
 from hsplan.problem import Problem, load_problem
 from hsplan.robot.ik import pose_error
+from hsplan.robot.metric import path_length
 
 from .conftest import SCENES
 
@@ -29,7 +30,10 @@ def p1(pr2) -> Problem:  # type: ignore[no-untyped-def]
 
 @pytest.mark.parametrize("planner", planner_names())
 def test_planner_path_properties(p1: Problem, planner: str) -> None:
-    result = plan(p1, planner, Budget(max_samples=3000), seed=1)
+    # OMPL's peers: to their first solution (FMT needs ~3,200 queries, RRT* ~300 per second).
+    peer = planner.startswith("ompl:")
+    budget = Budget(max_samples=20000, time=60, first=True) if peer else Budget(max_samples=3000)
+    result = plan(p1, planner, budget, seed=1)
     assert result.status is PlanStatus.SUCCESS, f"{planner}: {result.status} {result.message}"
     assert result.path is not None
     path = np.asarray(result.path.waypoints)
@@ -43,6 +47,7 @@ def test_planner_path_properties(p1: Problem, planner: str) -> None:
     costs = [point.cost for point in result.cost_trace]
     assert costs == sorted(costs, reverse=True), f"{planner}: cost trace increases"
     assert result.final_cost == pytest.approx(costs[-1])
+    assert result.final_cost == pytest.approx(path_length(path, p1.weights, p1.wraps))
     if result.stages is None:
         assert result.initial_solution_time == pytest.approx(result.cost_trace[0].time)
     else:  # staged: the sum of the stages' times to their first paths (the --first wait)

@@ -227,23 +227,12 @@ def planners(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
     """List the registered planners with their parameters and defaults."""
-    from hsplan.planning.registry import PLANNERS, planner_config_path, resolve_params
+    from rich.markup import escape
 
-    rows: list[dict[str, Any]] = []
+    from hsplan.planning.registry import planner_catalog
+
     with user_errors():
-        for name, cls in PLANNERS.items():
-            params = resolve_params(name)
-            rows.append(
-                {
-                    "name": name,
-                    "summary": cls.summary,
-                    "config": str(planner_config_path(name)),
-                    "parameters": {
-                        key: {"value": getattr(params, key), "description": field.description or ""}
-                        for key, field in cls.Params.model_fields.items()
-                    },
-                }
-            )
+        rows = planner_catalog()
     if as_json:
         print_json(rows)
         return
@@ -251,7 +240,10 @@ def planners(
     for column in ("name", "parameter", "value", "description"):
         table.add_column(column)
     for row in rows:
-        table.add_row(row["name"], "", "", row["summary"])
+        summary = row["summary"]
+        if row["unavailable"]:
+            summary += f" (unavailable: {row['unavailable']})"
+        table.add_row(row["name"], "", "", escape(summary))
         for key, spec in row["parameters"].items():
             table.add_row("", key, str(spec["value"]), spec["description"])
     console().print(table)

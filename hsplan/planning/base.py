@@ -68,6 +68,11 @@ class Planner(ABC):
     def __init__(self, params: PlannerParams | None = None) -> None:
         self.params = params if params is not None else self.Params()
 
+    @classmethod
+    def unavailable(cls) -> str | None:
+        """Why the planner cannot run here (a missing optional library), or None."""
+        return None
+
     @abstractmethod
     def solve(
         self, problem: Problem, budget: Budget, seed: int, observer: Observer | None = None

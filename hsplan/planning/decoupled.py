@@ -35,6 +35,7 @@ import numpy as np
 from pydantic import Field, PositiveFloat
 
 from hsplan.planning.base import EngineParams, Planner, result_from_outcome
+from hsplan.planning.goals import multi_goal
 from hsplan.planning.lazyprm import EngineOutcome, LazyPRMStar, warm_up
 from hsplan.planning.parts import KNearestConnector, SingleGoal, SubspaceSampler, k_rrg_default
 from hsplan.planning.result import (
@@ -47,7 +48,7 @@ from hsplan.planning.result import (
     Progress,
     StageReport,
 )
-from hsplan.problem import Problem, goal_attempt
+from hsplan.problem import Problem
 from hsplan.robot.metric import path_length
 
 #: Goal configurations drawn (inverse reachability + IK) when looking for another goal base.
@@ -192,27 +193,12 @@ class _StagedRun:
     def other_goal(self, avoid: np.ndarray) -> np.ndarray | None:
         """Another goal configuration whose base differs from ``avoid``'s and is free with the
         arm at q_pre, drawn as the first goal was; None if none turns up."""
-        from hsplan.regions.grid import BaseGrid
-        from hsplan.regions.inverse import inverse_reachability
-        from hsplan.regions.reachability import load_or_build
-
         start = perf_counter()
         problem = self.problem
-        reach, _, _ = load_or_build(problem.robot)
-        ws = problem.scene.workspace
-        grid = BaseGrid.cover(ws.x, ws.y, 0.1, np.pi / 6)
-        inverse = inverse_reachability(reach, grid, problem.goal_pose, rng=self.rng)
+        source = multi_goal(problem, self.rng, max_goals=RETRY_GOAL_ATTEMPTS + 1)
         found = None
         for _ in range(RETRY_GOAL_ATTEMPTS):
-            q = goal_attempt(
-                problem.robot,
-                problem.checker,
-                problem.goal_pose,
-                reach,
-                inverse,
-                self.rng,
-                problem.predefined,
-            )
+            q = source.draw(self.rng)
             if q is None or np.allclose(q[:3], avoid[:3]):
                 continue
             if problem.checker.is_free(_at_base(q, problem.predefined)):

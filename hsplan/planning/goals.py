@@ -78,10 +78,39 @@ def goal_source(
     clock)."""
     if params.goals == "single":
         return SingleGoal(problem.goal)
+    return multi_goal(problem, rng, inverse, reach, params.rho_goal, params.max_goals)
+
+
+def multi_goal(
+    problem: Problem,
+    rng: np.random.Generator,
+    inverse: InverseReachability | None = None,
+    reach: ReachabilityMap | None = None,
+    rho_goal: float = 0.01,
+    max_goals: int = 50,
+) -> MultiGoal:
+    """The multi-goal source of ``problem``, computing the reachability map and the target's
+    inverse reachability unless given."""
     if reach is None:
         reach, _, _ = load_or_build(problem.robot)
     if inverse is None:
         ws = problem.scene.workspace
         grid = BaseGrid.cover(ws.x, ws.y, 0.1, np.pi / 6)
         inverse = inverse_reachability(reach, grid, problem.goal_pose, rng=rng)
-    return MultiGoal(problem, inverse, reach, rho_goal=params.rho_goal, max_goals=params.max_goals)
+    return MultiGoal(problem, inverse, reach, rho_goal=rho_goal, max_goals=max_goals)
+
+
+def goal_set(
+    problem: Problem, count: int, rng: np.random.Generator, attempts: int = 20
+) -> list[np.ndarray]:
+    """``problem.goal`` and up to ``count - 1`` more goal configurations, drawn as the
+    multi-goal source draws them, with at most ``attempts`` draws per goal wanted."""
+    source = multi_goal(problem, rng, max_goals=count)
+    goals = source.initial(rng)
+    for _ in range(attempts * (count - 1)):
+        if len(goals) >= count:
+            break
+        q = source.draw(rng)
+        if q is not None:
+            goals.append(q)
+    return goals

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import yaml
 from pydantic import ValidationError
@@ -20,8 +21,14 @@ from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.coupled import CoupledPlanner
 from hsplan.planning.decoupled import DecoupledPlanner
 from hsplan.planning.harmonious import HarmoniousPlanner
+from hsplan.planning.ompl_peers import PEERS
 
-_REGISTERED: tuple[type[Planner], ...] = (CoupledPlanner, DecoupledPlanner, HarmoniousPlanner)
+_REGISTERED: tuple[type[Planner], ...] = (
+    CoupledPlanner,
+    DecoupledPlanner,
+    HarmoniousPlanner,
+    *PEERS,
+)
 PLANNERS: dict[str, type[Planner]] = {
     planner.name: planner for planner in sorted(_REGISTERED, key=lambda p: p.name)
 }
@@ -75,7 +82,9 @@ def resolve_params(name: str, overrides: Mapping[str, object] | None = None) -> 
         return cls.Params.model_validate(data)
     except ValidationError as exc:
         problems = "; ".join(
-            f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in exc.errors()
+            (f"{'.'.join(str(p) for p in e['loc'])}: " if e["loc"] else "")
+            + e["msg"].removeprefix("Value error, ")
+            for e in exc.errors()
         )
         origin = f"defaults < {path} < --set" if path is not None else "defaults < --set"
         raise ConfigError(
@@ -86,3 +95,25 @@ def resolve_params(name: str, overrides: Mapping[str, object] | None = None) -> 
 
 def make_planner(name: str, overrides: Mapping[str, object] | None = None) -> Planner:
     return planner_class(name)(resolve_params(name, overrides))
+
+
+def planner_catalog() -> list[dict[str, Any]]:
+    """Every registered planner: name, summary, parameter file, why it is unavailable (None:
+    it runs here) and each parameter's resolved value and description."""
+    rows: list[dict[str, Any]] = []
+    for name, cls in PLANNERS.items():
+        params = resolve_params(name)
+        path = planner_config_path(name)
+        rows.append(
+            {
+                "name": name,
+                "summary": cls.summary,
+                "config": str(path) if path is not None else None,
+                "unavailable": cls.unavailable(),
+                "parameters": {
+                    key: {"value": getattr(params, key), "description": field.description or ""}
+                    for key, field in cls.Params.model_fields.items()
+                },
+            }
+        )
+    return rows
