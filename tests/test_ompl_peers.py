@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import subprocess
 import sys
 from collections.abc import Iterator
 from itertools import pairwise
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -148,3 +150,16 @@ def test_prmstar_refuses_a_goal_region() -> None:
     while the planning thread holds the interpreter: refused up front, not a hang."""
     with pytest.raises(ConfigError, match="PRMstar takes goals: single only"):
         make_planner("ompl:PRMstar", {"goals": "multi"})
+
+
+def test_no_ompl_noise_reaches_the_terminal(tmp_path: Path) -> None:
+    """OMPL's log lines and its bindings' "leaked instance" report at interpreter exit."""
+    out = tmp_path / "r.json"
+    command = [sys.executable, "-c", "from hsplan.cli import main; main()", "plan"]
+    command += [str(SCENES / "p1_table.yaml")]
+    command += ["--planner", "ompl:RRTstar", "--max-samples", "300", "--out", str(out)]
+    done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(out.read_text())["planner"] == "ompl:RRTstar"
+    for noise in ("leaked", "nanobind", "Info:", "Warning:", "Debug:"):
+        assert noise not in done.stderr + done.stdout, noise

@@ -247,36 +247,33 @@ class DecoupledPlanner(Planner):
             fraction = arm_share / 2
             arm_share /= 2
             tucked = _at_base(here, q_pre)
-            blocked = _collides(problem, tucked)
-            if blocked:
-                return None, (
-                    f"stage 'tuck' failed: {posture} at the start base {_pose(here)} collides "
-                    f"({blocked}); the arm cannot take it there"
-                )
-            leg = run.stage("tuck", 0, here, tucked, fraction)
-            if leg.outcome.path is None:
-                return None, _failed(
-                    leg,
-                    f"stage 'tuck' (the arm from its start posture to {posture} at the start base)",
-                )
-            pieces.append(leg.outcome.path)
+            found, failure = _opening_stage(
+                run,
+                "tuck",
+                here,
+                tucked,
+                fraction,
+                f"{posture} at the start base {_pose(here)}",
+                f"the arm from its start posture to {posture} at the start base",
+            )
+            if found is None:
+                return None, failure
+            pieces.append(found)
             here = tucked
         goal_base = _at_base(goal, q_pre)
-        blocked = _collides(problem, goal_base)
-        if blocked:
-            return None, (
-                f"stage 'base' failed: the goal base pose {_pose(goal)} with the arm at "
-                f"{posture} collides ({blocked}); the base stage cannot reach it"
-            )
         fraction += base_share
-        leg = run.stage("base", 0, here, goal_base, fraction)
-        if leg.outcome.path is None:
-            return None, _failed(
-                leg,
-                f"stage 'base' (the base from {_pose(here)} to the goal base "
-                f"{_pose(goal)} with the arm at {posture})",
-            )
-        pieces.append(leg.outcome.path)
+        found, failure = _opening_stage(
+            run,
+            "base",
+            here,
+            goal_base,
+            fraction,
+            f"the goal base pose {_pose(goal)} with the arm at {posture}",
+            f"the base from {_pose(here)} to the goal base {_pose(goal)} with the arm at {posture}",
+        )
+        if found is None:
+            return None, failure
+        pieces.append(found)
         slice_ = arm_share / (1 + params.retries)
         for attempt in range(params.retries + 1):
             give_up = fraction + (attempt + 1) * slice_
@@ -379,6 +376,26 @@ class DecoupledPlanner(Planner):
             update["message"] = failure
             update["status"] = PlanStatus.TIMED_OUT
         return result.model_copy(update=update)
+
+
+def _opening_stage(
+    run: _StagedRun,
+    name: StageName,
+    here: np.ndarray,
+    target: np.ndarray,
+    end: float,
+    target_text: str,
+    what: str,
+) -> tuple[np.ndarray | None, str]:
+    """A tuck or base stage from ``here`` to ``target`` until ``end``: its path, or None and
+    why it failed (at once, without planning, when ``target`` collides)."""
+    blocked = _collides(run.problem, target)
+    if blocked:
+        return None, f"stage '{name}' failed: its goal, {target_text}, collides ({blocked})"
+    leg = run.stage(name, 0, here, target, end)
+    if leg.outcome.path is None:
+        return None, _failed(leg, f"stage '{name}' ({what})")
+    return leg.outcome.path, ""
 
 
 def _collides(problem: Problem, q: np.ndarray) -> str:
