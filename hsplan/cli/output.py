@@ -133,3 +133,68 @@ def live_planning(
             bar.refresh()
 
         yield observe
+
+
+@contextmanager
+def bench_progress(
+    labels: list[str],
+) -> Iterator[tuple[Callable[[int, int], None], Callable[[dict[str, Any]], None]]]:
+    """``(start(todo, done_before), finished(record))`` for a bench: a rich bar on a
+    terminal (done/total, elapsed, ETA, solved per entry), a plain line per run otherwise."""
+    solved = dict.fromkeys(labels, 0)
+    ran = dict.fromkeys(labels, 0)
+
+    def counts() -> str:
+        return ", ".join(f"{k} {solved[k]}/{ran[k]}" for k in labels)
+
+    if not sys.stderr.isatty():
+        out = error_console()
+        state = {"done": 0, "total": 0}
+
+        def start(todo: int, before: int) -> None:
+            state["total"] = todo
+            out.print(f"bench: {todo} runs to do, {before} already done", markup=False)
+
+        def finished(record: dict[str, Any]) -> None:
+            state["done"] += 1
+            label = record["entry"]
+            ran[label] = ran.get(label, 0) + 1
+            solved[label] = solved.get(label, 0) + (record.get("status") == "SUCCESS")
+            out.print(
+                f"[{state['done']}/{state['total']}] {record['scene']} / {label} / trial "
+                f"{record['trial']}: {record.get('status')}",
+                markup=False,
+            )
+
+        yield start, finished
+        return
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    with Progress(
+        TextColumn("bench"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        TextColumn("{task.fields[line]}"),
+        console=error_console(),
+    ) as bar:
+        task = bar.add_task("bench", total=None, line="")
+
+        def start(todo: int, before: int) -> None:
+            bar.update(task, total=todo, completed=0, line=f"({before} done before)")
+
+        def finished(record: dict[str, Any]) -> None:
+            label = record["entry"]
+            ran[label] = ran.get(label, 0) + 1
+            solved[label] = solved.get(label, 0) + (record.get("status") == "SUCCESS")
+            bar.update(task, advance=1, line=f"solved: {counts()}")
+
+        yield start, finished

@@ -1,0 +1,1 @@
+"""Batch comparisons: bench files, runs that survive crashes, executors and reports."""

@@ -1,0 +1,108 @@
+"""The bench file: scenes, entries (a label, a planner and its overrides), trials, budget, seed.
+
+A bench is either a YAML file validated into :class:`BenchSpec` or the same thing built from
+command-line options. Every run is one (scene, entry, trial); its planner seed is derived
+from the base seed, the scene, the entry's label and the trial (:func:`run_seed`), so the
+same bench repeats exactly and no two runs share a seed. All entries and trials of a scene plan
+to the same goal configuration (resolved once per scene with the base seed).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field, field_validator, model_validator
+
+from hsplan.config.base import Frozen
+from hsplan.config.loading import load_model
+
+
+class Entry(Frozen):
+    """One column of the comparison: a planner with its parameter overrides."""
+
+    label: str = Field(min_length=1, description="Name in tables and plots, e.g. 'Ours + Single'.")
+    planner: str = Field(min_length=1, description="A registered planner (hsplan planners).")
+    set: dict[str, Any] = Field(
+        default_factory=dict, description="Parameter overrides, as --set KEY=VALUE."
+    )
+
+
+class BenchSpec(Frozen):
+    """A benchmark: every entry on every scene, ``trials`` times, each within the budget."""
+
+    name: str = Field(min_length=1, description="Name of the bench (tables and logs).")
+    description: str = Field(default="", description="What the bench compares.")
+    scenes: list[str] = Field(min_length=1, description="Scene files or bundled scene names.")
+    entries: list[Entry] = Field(min_length=1, description="The planners compared.")
+    trials: int = Field(gt=0, description="Runs of each entry on each scene.")
+    time: float = Field(gt=0, allow_inf_nan=False, description="Budget of each run [s].")
+    max_samples: int | None = Field(default=None, gt=0, description="Sample cap of each run.")
+    seed: int = Field(default=0, ge=0, description="Base seed (goal resolution, run seeds).")
+
+    @field_validator("entries")
+    @classmethod
+    def _distinct_labels(cls, entries: list[Entry]) -> list[Entry]:
+        labels = [e.label for e in entries]
+        twice = sorted({label for label in labels if labels.count(label) > 1})
+        if twice:
+            raise ValueError(f"entry labels must be distinct; repeated: {', '.join(twice)}")
+        return entries
+
+    @model_validator(mode="after")
+    def _distinct_scenes(self) -> BenchSpec:
+        if len(set(self.scenes)) != len(self.scenes):
+            raise ValueError("a scene is listed twice")
+        return self
+
+    def runs(self) -> list[RunKey]:
+        """Every run of the bench, scene by scene, trial by trial, entry by entry."""
+        return [
+            RunKey(scene, entry.label, trial)
+            for scene in self.scenes
+            for trial in range(self.trials)
+            for entry in self.entries
+        ]
+
+    def entry(self, label: str) -> Entry:
+        return next(e for e in self.entries if e.label == label)
+
+
+class RunKey(tuple[str, str, int]):
+    """(scene, entry label, trial): what identifies a run in ``runs.jsonl``."""
+
+    __slots__ = ()
+
+    def __new__(cls, scene: str, label: str, trial: int) -> RunKey:
+        return super().__new__(cls, (scene, label, trial))
+
+    @property
+    def scene(self) -> str:
+        return self[0]
+
+    @property
+    def label(self) -> str:
+        return self[1]
+
+    @property
+    def trial(self) -> int:
+        return self[2]
+
+
+def run_seed(base: int, key: RunKey) -> int:
+    """The planner seed of a run: a hash of the base seed, scene, label and trial (63 bits)."""
+    text = f"{base}\0{key.scene}\0{key.label}\0{key.trial}".encode()
+    return int.from_bytes(hashlib.sha256(text).digest()[:8], "little") >> 1
+
+
+def load_bench(path: str | Path) -> BenchSpec:
+    """A bench file, validated; scene entries relative to the file are made absolute."""
+    path = Path(path)
+    spec = load_model(path, BenchSpec)
+    scenes = []
+    for scene in spec.scenes:
+        local = path.parent / scene
+        is_file = local.suffix in (".yaml", ".yml") and local.exists()
+        scenes.append(str(local.resolve()) if is_file else scene)
+    return spec.model_copy(update={"scenes": scenes})

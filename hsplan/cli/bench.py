@@ -1,0 +1,122 @@
+"""`hsplan bench` and `hsplan report`: batch comparisons and their tables, plots and logs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+import typer
+
+from hsplan.cli.base import Table, app
+from hsplan.cli.output import bench_progress, console, error_console, user_errors
+
+#: Exit code after Ctrl-C (128 + SIGINT), as shells report it.
+EXIT_INTERRUPTED = 130
+
+
+@app.command()
+def bench(
+    source: Annotated[
+        list[str],
+        typer.Argument(
+            help="A bench file (configs/benchmarks/table1.yaml), or scenes with --planners.",
+            show_default=False,
+        ),
+    ],
+    planners: Annotated[
+        str | None,
+        typer.Option(help="Comma-separated planners, one entry each (with scenes)."),
+    ] = None,
+    trials: Annotated[int | None, typer.Option(min=1, help="Runs per entry and scene.")] = None,
+    time: Annotated[float | None, typer.Option(min=0.001, help="Budget of each run [s].")] = None,
+    max_samples: Annotated[
+        int | None, typer.Option(min=1, help="Sample cap of each run (with the time).")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="Base seed of the runs.")] = None,
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Local worker processes (default: one per core).")
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Bench folder (default results/bench-NAME).")
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Finish the bench in --out, skipping done runs.")
+    ] = False,
+    executor: Annotated[
+        Literal["local", "dask"], typer.Option(help="Where runs execute.")
+    ] = "local",
+    scheduler: Annotated[
+        str | None, typer.Option(help="Dask scheduler address (default: a LocalCluster).")
+    ] = None,
+    claims: Annotated[
+        bool, typer.Option("--claims", help="Check the paper's claims on the runs.")
+    ] = False,
+) -> None:
+    """Run every entry on every scene, trials times, into a folder that survives crashes;
+    then write the Table I report, plots and OMPL benchmark logs."""
+    from hsplan.bench.bench import run_bench, spec_from_options
+
+    with user_errors():
+        spec = spec_from_options(source, planners, trials, time, seed, max_samples)
+        folder = out if out is not None else Path("results") / f"bench-{spec.name}"
+        labels = [e.label for e in spec.entries]
+        try:
+            with bench_progress(labels) as (start, finished):
+                done = run_bench(
+                    spec,
+                    folder,
+                    resume=resume,
+                    workers=workers,
+                    executor=executor,
+                    scheduler=scheduler,
+                    on_start=start,
+                    on_record=finished,
+                )
+        except KeyboardInterrupt:
+            error_console().print(
+                f"interrupted: the finished runs are in {folder / 'runs.jsonl'}; finish the "
+                "bench with the same command and --resume",
+                markup=False,
+            )
+            raise typer.Exit(EXIT_INTERRUPTED) from None
+    _show(done.folder, claims)
+
+
+@app.command()
+def report(
+    folder: Annotated[Path, typer.Argument(help="A bench folder.", show_default=False)],
+    claims: Annotated[
+        bool, typer.Option("--claims", help="Check the paper's claims on the runs.")
+    ] = False,
+) -> None:
+    """Write and print the report of a bench folder (tables, plots, OMPL logs)."""
+    from hsplan.bench.bench import load_folder
+    from hsplan.bench.report import write_reports
+
+    with user_errors():
+        spec, records = load_folder(folder)
+        write_reports(folder, spec, records)
+    _show(folder, claims)
+
+
+def _show(folder: Path, claims: bool) -> None:
+    from hsplan.bench.bench import load_folder
+    from hsplan.bench.claims import check_claims
+    from hsplan.bench.report import COLUMNS, rows, table_cells
+
+    spec, records = load_folder(folder)
+    table = Table(title=f"{spec.name}: {len(records)} runs (best of each column per scene: *)")
+    for column in COLUMNS:
+        table.add_column(column)
+    for cells in table_cells(rows(spec, records), mark="*"):
+        table.add_row(*cells)
+    out = console()
+    out.print(table)
+    if claims:
+        for claim in check_claims(spec, records):
+            verdict = {True: "held", False: "NOT held", None: "not tested"}[claim.held]
+            out.print(f"{verdict}: {claim.text}: {claim.numbers}", markup=False)
+    out.print(
+        f"report: {folder / 'report.md'}, {folder / 'report.csv'}, logs and plots in {folder}",
+        markup=False,
+    )

@@ -1,0 +1,277 @@
+"""`hsplan bench` and `hsplan report`: seeds, the runs file, resume, executors, reports."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+from typer.testing import CliRunner
+
+from hsplan.bench.bench import load_folder, run_bench
+from hsplan.bench.report import ompl_log, rows
+from hsplan.bench.spec import BenchSpec, Entry, RunKey, run_seed
+from hsplan.bench.store import RunStore
+from hsplan.cli import app
+
+from .conftest import ROOT
+
+runner = CliRunner()
+
+
+def _spec(**changes: Any) -> BenchSpec:
+    data: dict[str, Any] = {
+        "name": "small",
+        "scenes": ["p1_table"],
+        "entries": [
+            {"label": "coupled", "planner": "coupled"},
+            {"label": "decoupled", "planner": "decoupled"},
+        ],
+        "trials": 2,
+        "time": 5.0,
+        "max_samples": 400,
+        "seed": 3,
+    }
+    data.update(changes)
+    return BenchSpec.model_validate(data)
+
+
+def test_run_seeds_are_deterministic_and_distinct() -> None:
+    keys = [RunKey(f"s{s}", f"e{e}", t) for s in range(5) for e in range(8) for t in range(50)]
+    seeds = [run_seed(7, k) for k in keys]
+    assert len(set(seeds)) == len(keys)
+    assert seeds == [run_seed(7, k) for k in keys]
+    assert run_seed(8, keys[0]) != seeds[0]
+    assert all(0 <= s < 2**63 for s in seeds)
+
+
+def _record(scene: str, entry: str, trial: int, **extra: Any) -> dict[str, Any]:
+    return {"scene": scene, "entry": entry, "trial": trial, "status": "SUCCESS", **extra}
+
+
+def test_a_torn_last_line_is_ignored_and_healed(tmp_path: Path) -> None:
+    spec = _spec()
+    store = RunStore.open(tmp_path / "b", spec, resume=False)
+    store.append(_record("p1_table", "coupled", 0))
+    store.append(_record("p1_table", "coupled", 1))
+    with store.runs_path.open("ab") as handle:  # killed in the middle of a write
+        handle.write(b'{"scene": "p1_table", "entry": "decou')
+    assert store.done() == {RunKey("p1_table", "coupled", 0), RunKey("p1_table", "coupled", 1)}
+    store.append(_record("p1_table", "decoupled", 0))
+    lines = store.runs_path.read_bytes().splitlines()
+    assert len(lines) == 3 and all(json.loads(line) for line in lines)
+    assert RunKey("p1_table", "decoupled", 0) in store.done()
+
+
+def test_a_bench_folder_refuses_another_bench(tmp_path: Path) -> None:
+    folder = tmp_path / "b"
+    RunStore.open(folder, _spec(), resume=False)
+    with pytest.raises(Exception, match="already holds a bench"):
+        RunStore.open(folder, _spec(), resume=False)
+    with pytest.raises(Exception, match="different bench"):
+        RunStore.open(folder, _spec(trials=3), resume=True)
+    RunStore.open(folder, _spec(), resume=True)
+
+
+def test_bench_runs_resumes_and_reports(tmp_path: Path) -> None:
+    """A bench, then a simulated kill (the last runs lost, a torn line), then --resume: every
+    run exactly once; a worker that raises is recorded and the bench goes on."""
+    spec = _spec(
+        entries=[
+            {"label": "coupled", "planner": "coupled"},
+            {"label": "decoupled", "planner": "decoupled"},
+            {"label": "broken", "planner": "harmonious", "set": {"regions": "/nonexistent.npz"}},
+        ]
+    )
+    folder = tmp_path / "bench"
+    first = run_bench(spec, folder, workers=2)
+    assert first.ran == 6 and first.skipped == 0
+    records = first.records
+    assert sorted(tuple(r[k] for k in ("scene", "entry", "trial")) for r in records) == sorted(
+        spec.runs()
+    )
+    broken = [r for r in records if r["entry"] == "broken"]
+    assert all(r["status"] == "CRASHED" and "nonexistent" in r["message"] for r in broken)
+    assert all(r["status"] == "SUCCESS" for r in records if r["entry"] != "broken")
+    assert {r["seed"] for r in records} == {run_seed(3, key) for key in spec.runs()}
+    for name in ("report.md", "report.csv", "p1_table.log", "p1_table.png", "bench.json"):
+        assert (folder / name).stat().st_size > 0, name
+
+    runs_file = folder / "runs.jsonl"
+    lines = runs_file.read_bytes().splitlines(keepends=True)
+    runs_file.write_bytes(b"".join(lines[:-2]) + lines[-2][:20])
+    again = run_bench(spec, folder, workers=1, resume=True)
+    assert again.ran == 2 and again.skipped == 4
+    keys = [(r["scene"], r["entry"], r["trial"]) for r in again.records]
+    assert sorted(keys) == sorted(spec.runs()) and len(keys) == len(set(keys))
+
+    loaded_spec, loaded = load_folder(folder)
+    assert loaded_spec == spec and len(loaded) == 6
+    report = runner.invoke(app, ["report", str(folder)])
+    assert report.exit_code == 0, report.stderr
+    assert "coupled" in report.stdout and "decoupled" in report.stdout
+
+
+def test_report_numbers_match_a_hand_made_runs_file() -> None:
+    spec = BenchSpec(
+        name="hand",
+        scenes=["p6_narrow_passage"],
+        entries=[Entry(label="A", planner="coupled"), Entry(label="B", planner="decoupled")],
+        trials=3,
+        time=10,
+    )
+    stages = [
+        {"name": "base", "time": 1.5, "initial_solution_time": 0.5},
+        {"name": "arm", "time": 8.5, "initial_solution_time": 2.0},
+    ]
+    records = [
+        _record("p6_narrow_passage", "A", 0, initial_solution_time=1.0, final_cost=10.0),
+        _record("p6_narrow_passage", "A", 1, initial_solution_time=3.0, final_cost=8.0),
+        _record("p6_narrow_passage", "A", 2, status="TIMED_OUT"),
+        _record(
+            "p6_narrow_passage", "B", 0, initial_solution_time=2.5, final_cost=7.0, stages=stages
+        ),
+        _record("p6_narrow_passage", "B", 1, status="CRASHED"),
+        _record("p6_narrow_passage", "B", 2, status="OVERRAN"),
+    ]
+    a, b = rows(spec, records)
+    assert (a.runs, a.solved, a.timeouts, a.failed) == (3, 2, 1, 0)
+    assert a.initial_mean == pytest.approx(2.0) and a.initial_median == pytest.approx(2.0)
+    assert a.cost_mean == pytest.approx(9.0) and a.cost_median == pytest.approx(9.0)
+    assert (b.solved, b.timeouts, b.failed) == (1, 2, 2)
+    assert (b.base_mean, b.arm_mean) == (pytest.approx(0.5), pytest.approx(2.0))
+    assert b.cost_mean == pytest.approx(7.0) and a.base_mean is None
+
+
+def test_ompl_benchmark_statistics_reads_the_logs(tmp_path: Path) -> None:
+    spec = _spec(trials=3)
+    trace = [{"time": 0.5, "cost": 9.0, "samples": 10}, {"time": 2.0, "cost": 7.5, "samples": 90}]
+    records = [
+        _record(
+            "p1_table",
+            label,
+            t,
+            wall=5.0,
+            initial_solution_time=0.5,
+            final_cost=7.5,
+            cost_trace=trace,
+            counters={"vertices": 100, "state_checks": 1000},
+            seed=t,
+        )
+        for label in ("coupled", "decoupled")
+        for t in range(3)
+    ]
+    records[-1] = _record("p1_table", "decoupled", 2, status="TIMED_OUT", wall=5.0, seed=2)
+    log = tmp_path / "p1_table.log"
+    log.write_text(ompl_log(spec, "p1_table", records))
+    script = Path(sys.executable).parent / "ompl_benchmark_statistics"
+    database = tmp_path / "results.db"
+    done = subprocess.run(
+        [str(script), str(log), "-d", str(database)], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    with sqlite3.connect(database) as db:
+        runs = db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        planners = {r[0] for r in db.execute("SELECT name FROM plannerConfigs")}
+        solved = db.execute("SELECT SUM(solved) FROM runs").fetchone()[0]
+        progress = db.execute("SELECT COUNT(*) FROM progress").fetchone()[0]
+    assert runs == 6 and planners == {"coupled", "decoupled"} and solved == 5
+    assert progress == 2 * 5
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["p1_table", "--planners", "nope"], "unknown planner 'nope'"),
+        (["no_such_scene", "--planners", "coupled"], "no_such_scene"),
+        (["p1_table", "--planners", "coupled", "--trials", "0"], "--trials"),
+        (["p1_table"], "--planners is needed"),
+    ],
+)
+def test_bench_refuses_bad_input(tmp_path: Path, args: list[str], message: str) -> None:
+    result = runner.invoke(app, ["bench", *args, "--out", str(tmp_path / "b")])
+    assert result.exit_code == 2, result.stdout + result.stderr
+    assert message in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_bench_refuses_foreign_folders_and_bad_bench_files(tmp_path: Path) -> None:
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "runs.jsonl").write_text("{}\n")
+    args = ["bench", "p1_table", "--planners", "coupled", "--out", str(foreign)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2 and "not a bench folder" in result.stderr
+    afile = tmp_path / "file"
+    afile.write_text("x")
+    result = runner.invoke(app, ["bench", "p1_table", "--planners", "coupled", "--out", str(afile)])
+    assert result.exit_code == 2 and "is not a folder" in result.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        "name: x\nscenes: [p1_table]\nentries: [{label: a, planner: coupled}]\ntrials: 1\n"
+        "time: 1\ncolour: red\n"
+    )
+    result = runner.invoke(app, ["bench", str(bad), "--out", str(tmp_path / "c")])
+    assert result.exit_code == 2 and "colour" in result.stderr
+    result = runner.invoke(app, ["report", str(tmp_path / "nothing")])
+    assert result.exit_code == 2 and "not a folder" in result.stderr
+
+
+def test_sigkill_midway_then_resume_completes_every_run_once(tmp_path: Path) -> None:
+    folder = tmp_path / "killed"
+    command = [sys.executable, "-c", "from hsplan.cli import main; main()", "bench", "p1_table"]
+    command += ["--planners", "coupled,decoupled", "--trials", "4", "--time", "5"]
+    command += ["--max-samples", "400", "--workers", "1", "--out", str(folder)]
+    process = subprocess.Popen(
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    runs = folder / "runs.jsonl"
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline:
+        if runs.exists() and len(runs.read_bytes().splitlines()) >= 2:
+            break
+        time.sleep(0.2)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    before = len(RunStore(folder).read())
+    assert 2 <= before < 8
+    done = subprocess.run([*command, "--resume"], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    records = RunStore(folder).read()
+    keys = [(r["scene"], r["entry"], r["trial"]) for r in records]
+    assert len(keys) == 8 and len(set(keys)) == 8
+
+
+def test_dask_executor_gives_the_same_rows(tmp_path: Path) -> None:
+    pytest.importorskip("dask.distributed")
+    spec = _spec(trials=1)
+    local = run_bench(spec, tmp_path / "local", workers=2)
+    dask = run_bench(spec, tmp_path / "dask", executor="dask")
+    strip = ("pid", "wall", "cost_trace", "counters", "initial_solution_time", "stages")
+    assert [
+        {k: v for k, v in r.items() if k not in strip}
+        for r in sorted(dask.records, key=lambda r: (r["entry"], r["trial"]))
+    ] == [
+        {k: v for k, v in r.items() if k not in strip}
+        for r in sorted(local.records, key=lambda r: (r["entry"], r["trial"]))
+    ]
+    assert [(r.entry, r.runs) for r in rows(spec, dask.records)] == [
+        (r.entry, r.runs) for r in rows(spec, local.records)
+    ]
+
+
+def test_bundled_bench_files_validate() -> None:
+    from hsplan.bench.bench import check_spec
+    from hsplan.bench.spec import load_bench
+
+    for name in ("table1", "table2"):
+        spec = load_bench(ROOT / "configs" / "benchmarks" / f"{name}.yaml")
+        check_spec(spec)
+        assert spec.trials == 50 and spec.time == 100
