@@ -88,11 +88,15 @@ def tasks(spec: BenchSpec, scene_files: dict[str, str], skip: set[RunKey]) -> li
 
 
 _PROBLEMS: dict[tuple[str, int], Any] = {}
+#: Seconds a worker may take to load a scene (and, on first use, compile its kernels and build
+#: the reachability map) before its run starts.
+LOAD_TIMEOUT = 900.0
 
 
-def run_one(task: RunTask) -> dict[str, Any]:
-    """Run one task in this process and return its record (never raises)."""
-    started = time.perf_counter()
+def run_one(task: RunTask, started: Callable[[], None] | None = None) -> dict[str, Any]:
+    """Run one task in this process and return its record (never raises); ``started()`` is
+    called once the scene is loaded and the kernels are compiled, when planning begins."""
+    t0 = time.perf_counter()
     base = {
         "scene": task.scene,
         "entry": task.label,
@@ -113,6 +117,9 @@ def run_one(task: RunTask) -> dict[str, Any]:
         if cached not in _PROBLEMS:
             _PROBLEMS[cached] = load_problem(task.scene_file, seed=task.goal_seed)
         problem = _PROBLEMS[cached]
+        _warm_up()
+        if started is not None:
+            started()
         budget = Budget(time=task.time, max_samples=task.max_samples)
         began = time.perf_counter()
         result = plan(problem, task.planner, budget, task.seed, task.overrides)
@@ -123,7 +130,7 @@ def run_one(task: RunTask) -> dict[str, Any]:
             "status": "CRASHED",
             "message": f"{type(exc).__name__}: {exc}",
             "traceback": traceback.format_exc(limit=20),
-            "wall": time.perf_counter() - started,
+            "wall": time.perf_counter() - t0,
         }
     status = result.status.value
     if wall > deadline(task.time):
@@ -141,6 +148,15 @@ def run_one(task: RunTask) -> dict[str, Any]:
         "stages": [s.model_dump() for s in result.stages] if result.stages else None,
         "path_states": len(result.path.waypoints) if result.path is not None else 0,
     }
+
+
+def _warm_up() -> None:
+    """Every planner's compiled kernels, loaded before the run's clock (once per process)."""
+    from hsplan.planning.lazyprm import warm_up
+    from hsplan.regions.regions import warm_up as warm_up_regions
+
+    warm_up()
+    warm_up_regions()
 
 
 def crashed(task: RunTask, status: str, message: str, wall: float) -> dict[str, Any]:
@@ -170,7 +186,8 @@ def _worker_main(conn: Connection) -> None:
             return
         if task is None:
             return
-        conn.send(run_one(task))
+        record = run_one(task, lambda: conn.send(("started", None)))
+        conn.send(("done", record))
 
 
 @contextmanager
@@ -193,7 +210,8 @@ class _Worker:
     process: Any
     conn: Connection
     task: RunTask | None = None
-    since: float = 0.0
+    since: float = 0.0  #: when the task was given, then when its planning started
+    planning: bool = False
     scenes: set[str] = field(default_factory=set)
 
 
@@ -221,7 +239,7 @@ def run_local(
             return
         pick = next((i for i, t in enumerate(pending) if t.scene in worker.scenes), 0)
         task = pending.pop(pick)
-        worker.task, worker.since = task, time.perf_counter()
+        worker.task, worker.since, worker.planning = task, time.perf_counter(), False
         worker.scenes.add(task.scene)
         worker.conn.send(task)
 
@@ -232,9 +250,7 @@ def run_local(
             give(worker)
         while any(w.task is not None for w in pool):
             busy = [w for w in pool if w.task is not None]
-            waits = [
-                deadline(w.task.time) - (time.perf_counter() - w.since) for w in busy if w.task
-            ]
+            waits = [_limit(w) - (time.perf_counter() - w.since) for w in busy]
             timeout = max(0.0, min(waits)) if waits else None
             ready = wait([w.conn for w in busy] + [w.process.sentinel for w in busy], timeout)
             for worker in busy:
@@ -245,17 +261,21 @@ def run_local(
                 replace = False
                 if worker.conn in ready:
                     try:
-                        record = worker.conn.recv()
+                        kind, record = worker.conn.recv()
                     except (EOFError, OSError):
-                        record = crashed(task, "CRASHED", _death(worker), wall)
+                        kind, record = "done", crashed(task, "CRASHED", _death(worker), wall)
                         replace = True
+                    if kind == "started":
+                        worker.since, worker.planning = time.perf_counter(), True
+                        continue
                 elif worker.process.sentinel in ready:
                     record = crashed(task, "CRASHED", _death(worker), wall)
                     replace = True
-                elif wall > deadline(task.time):
+                elif wall > _limit(worker):
                     worker.process.kill()
                     worker.process.join()
-                    message = f"stopped after {wall:.1f} s (budget {task.time:g} s)"
+                    phase = "planning" if worker.planning else "loading the scene"
+                    message = f"stopped after {wall:.1f} s {phase} (budget {task.time:g} s)"
                     record = crashed(task, "OVERRAN", message, wall)
                     replace = True
                 if record is None:
@@ -281,6 +301,12 @@ def run_local(
             if worker.process.is_alive():
                 worker.process.kill()
                 worker.process.join()
+
+
+def _limit(worker: _Worker) -> float:
+    """Seconds the worker's current phase may take."""
+    assert worker.task is not None
+    return deadline(worker.task.time) if worker.planning else LOAD_TIMEOUT
 
 
 def _death(worker: _Worker) -> str:
