@@ -97,18 +97,7 @@ def run_one(task: RunTask, started: Callable[[], None] | None = None) -> dict[st
     """Run one task in this process and return its record (never raises); ``started()`` is
     called once the scene is loaded and the kernels are compiled, when planning begins."""
     t0 = time.perf_counter()
-    base = {
-        "scene": task.scene,
-        "entry": task.label,
-        "planner": task.planner,
-        "set": task.overrides,
-        "trial": task.trial,
-        "seed": task.seed,
-        "goal_seed": task.goal_seed,
-        "budget": {"time": task.time, "max_samples": task.max_samples},
-        "hsplan": __version__,
-        "pid": os.getpid(),
-    }
+    base = {**_identity(task), "pid": os.getpid()}
     try:
         from hsplan.planning import Budget, plan
         from hsplan.problem import load_problem
@@ -161,6 +150,11 @@ def _warm_up() -> None:
 
 def crashed(task: RunTask, status: str, message: str, wall: float) -> dict[str, Any]:
     """The record of a run whose worker died or overran."""
+    return {**_identity(task), "status": status, "message": message, "wall": wall}
+
+
+def _identity(task: RunTask) -> dict[str, Any]:
+    """What every record of a run says about it, whatever became of it."""
     return {
         "scene": task.scene,
         "entry": task.label,
@@ -171,9 +165,6 @@ def crashed(task: RunTask, status: str, message: str, wall: float) -> dict[str, 
         "goal_seed": task.goal_seed,
         "budget": {"time": task.time, "max_samples": task.max_samples},
         "hsplan": __version__,
-        "status": status,
-        "message": message,
-        "wall": wall,
     }
 
 
