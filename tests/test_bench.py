@@ -99,7 +99,8 @@ def test_bench_runs_resumes_and_reports(tmp_path: Path) -> None:
     )
     broken = [r for r in records if r["entry"] == "broken"]
     assert all(r["status"] == "CRASHED" and "nonexistent" in r["message"] for r in broken)
-    assert all(r["status"] == "SUCCESS" for r in records if r["entry"] != "broken")
+    others = [(r["entry"], r["status"], r["message"]) for r in records if r["entry"] != "broken"]
+    assert all(status == "SUCCESS" for _, status, _ in others), others
     assert {r["seed"] for r in records} == {run_seed(3, key) for key in spec.runs()}
     for name in ("report.md", "report.csv", "p1_table.log", "p1_table.png", "bench.json"):
         assert (folder / name).stat().st_size > 0, name

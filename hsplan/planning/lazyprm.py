@@ -31,6 +31,7 @@ from hsplan.planning.lpastar import IncrementalSearch
 from hsplan.planning.parts import Connector, GoalSource, Sampler
 from hsplan.planning.result import Budget, CostPoint, Counters, Observer, Progress, StopReason
 from hsplan.robot.metric import distance
+from hsplan.world import floor
 from hsplan.world.collision import CheckStats
 
 #: Factor between the planner's edge resolution and the final re-check's.
@@ -71,6 +72,7 @@ def warm_up() -> None:
     graph.warm_up()
     lpastar.warm_up()
     nn.warm_up()
+    floor.warm_up()
 
 
 @dataclass

@@ -30,10 +30,14 @@ def warm_up() -> None:
 
     The engine calls this before its clock starts, so that a budget measures planning only.
     """
-    nn = NearestNeighbors(np.ones(2), np.array([False, True]), buffer=2)
+    nn = NearestNeighbors(np.ones(2), np.array([False, True]), buffer=2, leafsize=2)
     nn.add(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 3.0]]))
+    # Enough points, some coinciding, that the tree is built and split both ways.
+    nn.add(np.concatenate([np.zeros((4, 2)), np.random.default_rng(0).uniform(-3, 3, (60, 2))]))
     nn.k_nearest(np.zeros((1, 2)), 2)
-    nn.k_nearest_split(np.zeros((1, 2)), np.array([True, False, True]), 1, 1)
+    nn.k_nearest(np.zeros((1, 2)), 3, 1.0)
+    mask = np.arange(len(nn)) % 2 == 0
+    nn.k_nearest_split(np.zeros((1, 2)), mask, 1, 1)
 
 
 class NearestNeighbors:

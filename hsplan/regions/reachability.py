@@ -341,9 +341,11 @@ def load_or_build(
             return cached, path, False
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / ".hsplan-write-test"
+        # One probe per process: two processes building the same map at once (a bench's
+        # workers) must not remove each other's.
+        probe = folder / f".hsplan-write-test-{os.getpid()}"
         probe.write_bytes(b"")
-        probe.unlink()
+        probe.unlink(missing_ok=True)
     except OSError as exc:
         raise CacheError(
             f"cache folder {folder} is not writable ({exc.strerror}); pass --cache DIR or set "

@@ -242,3 +242,17 @@ def _edges_blocked(a, b, steps, stride, points, x0, y0, res, lo, hi, clear, skip
                 break
             i += stride
     return out
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the floor kernels, once per process: planners
+    call this before their clock starts."""
+    lo = np.full((4, 4), np.inf)
+    hi = np.full((4, 4), -np.inf)
+    lo[1, 1], hi[1, 1] = 0.0, 1.0
+    clear = np.full((4, 4), 0.1)
+    floor = SolidFloor(0.0, 0.0, 0.1, lo, hi, np.array([[0.05, 0.0, 0.1]]), clear)
+    floor.certainly_colliding(np.array([[0.15, 0.15, 0.0]]))
+    a = np.zeros((1, 4))
+    b = np.array([[0.3, 0.3, 0.5, 0.0]])
+    floor.blocked_edges(a, b, np.array([6]), 1)
