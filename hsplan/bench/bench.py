@@ -91,8 +91,8 @@ def _is_bench(path: str) -> bool:
 
 
 def _entries(planners: str) -> list[Entry]:
-    """``--planners a,b,c`` (``name`` or ``name:key=value:key=value`` is not supported: use a
-    bench file for overrides)."""
+    """``--planners a,b,c``: one entry per planner, labelled by its name, without overrides
+    (a bench file gives entries overrides)."""
     names = [p.strip() for p in planners.split(",") if p.strip()]
     if not names:
         raise ConfigError("--planners: no planner given")

@@ -162,8 +162,9 @@ def table_cells(table: list[Row], mark: str = "**") -> list[list[str]]:
 
 
 def markdown(spec: BenchSpec, table: list[Row]) -> str:
-    head = f"# {spec.name}\n\n{spec.description.strip()}\n\n" if spec.description else ""
-    head = head or f"# {spec.name}\n\n"
+    head = f"# {spec.name}\n\n"
+    if spec.description:
+        head += f"{spec.description.strip()}\n\n"
     budget = f"{spec.trials} trials of {spec.time:g} s per entry and scene, base seed {spec.seed}"
     lines = [f"{head}{budget}; best of each column per scene in bold.\n"]
     lines.append("| " + " | ".join(COLUMNS) + " |")

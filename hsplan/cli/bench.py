@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import typer
 
 from hsplan.cli.base import Table, app
+
+if TYPE_CHECKING:
+    from hsplan.bench.spec import BenchSpec
 from hsplan.cli.output import bench_progress, console, error_console, user_errors
 
 #: Exit code after Ctrl-C (128 + SIGINT), as shells report it.
@@ -79,7 +82,7 @@ def bench(
                 markup=False,
             )
             raise typer.Exit(EXIT_INTERRUPTED) from None
-    _show(done.folder, claims)
+    _show(done.folder, done.spec, done.records, claims)
 
 
 @app.command()
@@ -96,15 +99,13 @@ def report(
     with user_errors():
         spec, records = load_folder(folder)
         write_reports(folder, spec, records)
-    _show(folder, claims)
+    _show(folder, spec, records, claims)
 
 
-def _show(folder: Path, claims: bool) -> None:
-    from hsplan.bench.bench import load_folder
+def _show(folder: Path, spec: BenchSpec, records: list[dict[str, Any]], claims: bool) -> None:
     from hsplan.bench.claims import check_claims
     from hsplan.bench.report import COLUMNS, rows, table_cells
 
-    spec, records = load_folder(folder)
     table = Table(title=f"{spec.name}: {len(records)} runs (best of each column per scene: *)")
     for column in COLUMNS:
         table.add_column(column)

@@ -35,7 +35,7 @@ import numpy as np
 from pydantic import Field, PositiveFloat
 
 from hsplan.planning.base import EngineParams, Planner, result_from_outcome
-from hsplan.planning.goals import multi_goal
+from hsplan.planning.goals import MultiGoal, multi_goal
 from hsplan.planning.lazyprm import EngineOutcome, LazyPRMStar, warm_up
 from hsplan.planning.parts import KNearestConnector, SingleGoal, SubspaceSampler, k_rrg_default
 from hsplan.planning.result import (
@@ -93,6 +93,7 @@ class _StagedRun:
     observer: Observer | None
     legs: list[_Leg] = field(default_factory=list)
     goal_time: float = 0.0  #: [s] spent drawing other goal configurations (retries)
+    goals: MultiGoal | None = None  #: the source of other goals, made at the first retry
 
     def at(self, fraction: float) -> tuple[float, int]:
         """The perf_counter time and the cumulative sample count at ``fraction`` of the budget."""
@@ -195,10 +196,11 @@ class _StagedRun:
         arm at q_pre, drawn as the first goal was; None if none turns up."""
         start = perf_counter()
         problem = self.problem
-        source = multi_goal(problem, self.rng, max_goals=RETRY_GOAL_ATTEMPTS + 1)
+        if self.goals is None:
+            self.goals = multi_goal(problem, self.rng, max_goals=np.iinfo(np.int64).max)
         found = None
         for _ in range(RETRY_GOAL_ATTEMPTS):
-            q = source.draw(self.rng)
+            q = self.goals.draw(self.rng)
             if q is None or np.allclose(q[:3], avoid[:3]):
                 continue
             if problem.checker.is_free(_at_base(q, problem.predefined)):
