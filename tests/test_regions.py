@@ -20,6 +20,7 @@ from hsplan.regions.models import sphere_models
 from hsplan.regions.narrow import narrow_passage_cells
 from hsplan.regions.reachability import (
     CacheError,
+    CacheWarning,
     ReachabilityParams,
     build_map,
     cache_path,
@@ -60,8 +61,10 @@ def test_cache_round_trip_and_corruption(pr2: RobotModel, tmp_path: Path) -> Non
     assert np.array_equal(again.keys, built.keys) and np.array_equal(again.counts, built.counts)
     assert np.allclose(again.seeds, built.seeds)
     path.write_bytes(b"not an npz file")
-    assert read_map(path, built.fingerprint) is None
-    rebuilt, _, fresh3 = load_or_build(pr2, SMALL, tmp_path)
+    with pytest.warns(CacheWarning, match="is damaged"):
+        assert read_map(path, built.fingerprint) is None
+    with pytest.warns(CacheWarning, match="rebuilding it"):
+        rebuilt, _, fresh3 = load_or_build(pr2, SMALL, tmp_path)
     assert fresh3 and np.array_equal(rebuilt.keys, built.keys), "a corrupt cache must be rebuilt"
 
 

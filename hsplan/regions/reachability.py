@@ -5,17 +5,24 @@ self-colliding ones are dropped; the end-effector poses of the rest are voxelise
 position bins [m] and roll-pitch-yaw bins [rad] of the base frame. Each occupied voxel keeps
 its sample count (the reachability score) and one arm configuration that lands in it (a seed
 for inverse kinematics). The map depends only on the robot, so it is built once and cached,
-keyed by a hash of the robot config, its URDF and SRDF, the parameters and the format.
+keyed by a hash of the robot config, its URDF and SRDF, the parameters and the format. A cache
+file carries the sha256 of its arrays: a damaged one is rebuilt with a :class:`CacheWarning`,
+never used; processes building the same file at once take turns on a lock file next to it.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
-from collections.abc import Callable
+import warnings
+import zipfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -27,8 +34,13 @@ from hsplan.robot.model import RobotModel
 from hsplan.world.collision import CollisionChecker
 from hsplan.world.spheres import cover_geometry
 
-#: Bump when the file layout or the meaning of its arrays changes.
-FORMAT_VERSION = 2
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: caches are built without a lock
+    fcntl = None  # type: ignore[assignment]
+
+#: Bump when the file layout or the meaning of its arrays changes (3: sha256 in the metadata).
+FORMAT_VERSION = 3
 #: Environment variable overriding the default cache folder.
 CACHE_ENV = "HSPLAN_CACHE_DIR"
 
@@ -36,22 +48,39 @@ CACHE_ENV = "HSPLAN_CACHE_DIR"
 class ReachabilityParams(BaseModel):
     """How the map is sampled and voxelised."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    samples: int = Field(default=400_000, gt=0, description="Arm configurations sampled.")
-    position_resolution: float = Field(default=0.05, gt=0, description="Position voxel edge [m].")
+    samples: int = Field(
+        default=400_000, gt=0, le=100_000_000, description="Arm configurations sampled."
+    )
+    position_resolution: float = Field(
+        default=0.05, ge=0.005, le=1.0, description="Position voxel edge [m]."
+    )
     angle_resolution: float = Field(
-        default=float(np.pi / 6), gt=0, description="Roll/pitch/yaw bin width [rad]."
+        default=float(np.pi / 6),
+        ge=0.01,
+        le=float(np.pi),
+        description="Roll/pitch/yaw bin width [rad].",
     )
     seed: int = Field(default=0, description="Seed of the arm samples.")
 
 
-#: Maps read in this process, by file, with the file's modification time when read.
-_LOADED: dict[Path, tuple[int | None, ReachabilityMap]] = {}
+#: Maps read in this process, by file, with the file's :func:`_stamp` when read.
+_LOADED: dict[Path, tuple[tuple[int, int, int] | None, ReachabilityMap]] = {}
+_log = logging.getLogger(__name__)
+
+#: The arrays of a cache file besides its JSON ``meta``, in checksum order.
+_ARRAYS = ("origin", "keys", "counts", "seeds", "cover_centers", "cover_radii", "cover_counts")
+#: Metadata every current cache file has.
+_META_KEYS = ("params", "shape", "valid_samples", "build_seconds", "sha256")
 
 
 class CacheError(HsplanError):
     """The cache folder cannot be used."""
+
+
+class CacheWarning(UserWarning):
+    """A cache file is damaged (unreadable, truncated, checksum mismatch) and is rebuilt."""
 
 
 def default_cache_dir() -> Path:
@@ -252,14 +281,36 @@ def build_map(
 
 
 def cache_path(robot: RobotModel, params: ReachabilityParams, cache_dir: Path) -> Path:
+    """The cache file of the map of ``robot`` with ``params`` in ``cache_dir``."""
     fingerprint = robot_fingerprint(robot, params)
     return cache_dir / f"reachability-{robot.name}-{fingerprint[:16]}.npz"
 
 
+def lock_path(path: Path) -> Path:
+    """The lock file next to the cache file ``path``: ``<path>.lock``."""
+    return path.with_name(f"{path.name}.lock")
+
+
+def array_digest(arrays: dict[str, np.ndarray]) -> str:
+    """sha256 of the arrays (name, dtype, shape and bytes of each, in :data:`_ARRAYS` order)."""
+    digest = hashlib.sha256()
+    for name in _ARRAYS:
+        array = np.ascontiguousarray(arrays[name])
+        digest.update(f"{name}:{array.dtype.str}:{array.shape};".encode())
+        digest.update(array.data)
+    return digest.hexdigest()
+
+
+def _arrays_of(reach: ReachabilityMap) -> dict[str, np.ndarray]:
+    return {name: np.asarray(getattr(reach, name)) for name in _ARRAYS}
+
+
 def save_map(reach: ReachabilityMap, path: Path) -> Path:
-    """Write the map (atomically) as an .npz with its metadata as JSON."""
+    """Write the map (atomically) as an .npz with its metadata, and the sha256 of its arrays,
+    as JSON."""
     import io
 
+    arrays = _arrays_of(reach)
     meta = {
         "format_version": FORMAT_VERSION,
         "fingerprint": reach.fingerprint,
@@ -267,53 +318,209 @@ def save_map(reach: ReachabilityMap, path: Path) -> Path:
         "shape": list(reach.shape),
         "valid_samples": reach.valid_samples,
         "build_seconds": reach.build_seconds,
+        "sha256": array_digest(arrays),
     }
     buffer = io.BytesIO()
-    np.savez_compressed(
-        buffer,
-        meta=np.array(json.dumps(meta)),
-        origin=reach.origin,
-        keys=reach.keys,
-        counts=reach.counts,
-        seeds=reach.seeds,
-        cover_centers=reach.cover_centers,
-        cover_radii=reach.cover_radii,
-        cover_counts=reach.cover_counts,
-    )
+    payload: dict[str, Any] = {"meta": np.array(json.dumps(meta)), **arrays}
+    np.savez_compressed(buffer, **payload)
     return write_atomic(path, buffer.getvalue())
 
 
-def read_map(path: Path, expected_fingerprint: str) -> ReachabilityMap | None:
-    """The map in ``path`` if it is intact and current; None if missing, stale or corrupt."""
-    if not path.is_file():
-        return None
+@dataclass(frozen=True)
+class _Check:
+    """What a cache file holds: ``status`` is ``ok`` (then ``reach`` is set), ``missing``,
+    ``stale`` (another fingerprint or format version) or ``damaged``; ``reason`` says why."""
+
+    status: Literal["ok", "missing", "stale", "damaged"]
+    reason: str = ""
+    reach: ReachabilityMap | None = None
+
+
+class _Damaged(Exception):
+    """The cache file cannot be trusted; the message says why."""
+
+
+def _read_member(archive: zipfile.ZipFile, name: str) -> np.ndarray:
+    """Array ``name`` of an .npz archive, read to the end so that its CRC is checked."""
     try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            if (
-                meta.get("format_version") != FORMAT_VERSION
-                or meta.get("fingerprint") != expected_fingerprint
-            ):
-                return None
-            keys, counts, seeds = data["keys"], data["counts"], data["seeds"]
-            origin = data["origin"]
-            covers = data["cover_centers"], data["cover_radii"], data["cover_counts"]
-        if not (len(keys) == len(counts) == len(seeds)) or np.any(np.diff(keys) <= 0):
-            return None
-        return ReachabilityMap(
+        with archive.open(f"{name}.npy") as handle:
+            array = np.lib.format.read_array(handle, allow_pickle=False)
+            if handle.read(1):
+                raise _Damaged(f"array {name!r} has trailing bytes")
+    except KeyError:
+        raise _Damaged(f"array {name!r} is missing") from None
+    except _Damaged:
+        raise
+    except Exception as exc:  # BadZipFile (bad CRC-32), zlib.error, ValueError of a bad header
+        raise _Damaged(f"array {name!r} is unreadable ({_describe(exc)})") from None
+    return np.asarray(array)
+
+
+def _read_meta(archive: zipfile.ZipFile) -> dict[str, Any]:
+    meta = json.loads(str(_read_member(archive, "meta")))
+    if not isinstance(meta, dict):
+        raise _Damaged("its metadata is not a JSON object")
+    return meta
+
+
+def _inconsistency(shape: tuple[int, ...], arrays: dict[str, np.ndarray]) -> str | None:
+    """Why the arrays of a map cannot belong together, or None."""
+    keys, counts, seeds = arrays["keys"], arrays["counts"], arrays["seeds"]
+    centers, radii, per_body = (
+        arrays["cover_centers"],
+        arrays["cover_radii"],
+        arrays["cover_counts"],
+    )
+    if len(shape) != 6 or min(shape) <= 0:
+        return f"voxel shape {list(shape)} is not 6 positive counts"
+    if arrays["origin"].shape != (3,):
+        return f"origin has shape {arrays['origin'].shape}, expected (3,)"
+    if keys.ndim != 1 or counts.ndim != 1 or seeds.ndim != 2:
+        return "keys, counts or seeds have the wrong number of dimensions"
+    if not (len(keys) == len(counts) == len(seeds)):
+        return f"keys, counts and seeds differ in length ({len(keys)}, {len(counts)}, {len(seeds)})"
+    if keys.dtype.kind != "i" or np.any(np.diff(keys) <= 0):
+        return "voxel keys are not strictly increasing integers"
+    if len(keys) and (keys[0] < 0 or keys[-1] >= np.prod(shape, dtype=np.int64)):
+        return "voxel keys lie outside the voxel grid"
+    if np.any(counts <= 0):
+        return "a voxel has no samples"
+    if centers.shape != (len(radii), 3) or per_body.ndim != 1 or per_body.sum() != len(radii):
+        return "sphere covers: centres, radii and spheres per body disagree"
+    return None
+
+
+def _check_map(path: Path, expected_fingerprint: str) -> _Check:
+    """Read and verify ``path``: the format version and fingerprint in its metadata, the CRC
+    of every member, the sha256 of the arrays and their consistency."""
+    if not path.is_file():
+        return _Check("missing")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            meta = _read_meta(archive)
+            version, fingerprint = meta.get("format_version"), meta.get("fingerprint")
+            if version != FORMAT_VERSION:
+                return _Check("stale", f"format version {version}, expected {FORMAT_VERSION}")
+            if fingerprint != expected_fingerprint:
+                return _Check("stale", "it was built for another robot or other parameters")
+            missing = [key for key in _META_KEYS if key not in meta]
+            if missing:
+                raise _Damaged(f"its metadata lacks {', '.join(missing)}")
+            arrays = {name: _read_member(archive, name) for name in _ARRAYS}
+        if array_digest(arrays) != meta["sha256"]:
+            raise _Damaged("sha256 checksum mismatch")
+        shape = tuple(int(n) for n in meta["shape"])
+        problem = _inconsistency(shape, arrays)
+        if problem is not None:
+            raise _Damaged(problem)
+        reach = ReachabilityMap(
             ReachabilityParams.model_validate(meta["params"]),
-            meta["fingerprint"],
-            origin,
-            tuple(meta["shape"]),
-            keys,
-            counts,
-            seeds,
+            fingerprint,
+            arrays["origin"],
+            shape,  # type: ignore[arg-type]  # six entries, checked above
+            arrays["keys"],
+            arrays["counts"],
+            arrays["seeds"],
             int(meta["valid_samples"]),
             float(meta["build_seconds"]),
-            *covers,
+            arrays["cover_centers"],
+            arrays["cover_radii"],
+            arrays["cover_counts"],
         )
-    except Exception:  # any damage to the file means: rebuild
-        return None
+    except FileNotFoundError:  # removed since is_file()
+        return _Check("missing")
+    except _Damaged as exc:
+        return _Check("damaged", str(exc))
+    except zipfile.BadZipFile as exc:
+        return _Check("damaged", f"not a readable .npz archive ({_describe(exc)})")
+    except Exception as exc:  # OSError, bad JSON or parameters, ...: any damage means rebuild
+        return _Check("damaged", _describe(exc))
+    return _Check("ok", reach=reach)
+
+
+def _describe(exc: BaseException) -> str:
+    """``module.Type: message`` of an exception (no module for builtins)."""
+    kind = type(exc)
+    name = kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__name__}"
+    return f"{name}: {exc}"
+
+
+def _damage_message(path: Path, reason: str, action: str) -> str:
+    """The text of the :class:`CacheWarning` for the damaged cache file ``path``."""
+    return f"reachability cache {path} is damaged: {reason}; {action}"
+
+
+def read_map(path: Path, expected_fingerprint: str) -> ReachabilityMap | None:
+    """The map in ``path`` if it is intact and current; None if it is missing or stale (another
+    fingerprint or format version), and None with a :class:`CacheWarning` if it is damaged
+    (unreadable archive, bad CRC, sha256 mismatch, inconsistent arrays)."""
+    check = _check_map(path, expected_fingerprint)
+    if check.status == "damaged":
+        warnings.warn(
+            _damage_message(path, check.reason, "ignoring it"), CacheWarning, stacklevel=2
+        )
+    return check.reach
+
+
+def _ensure_writable(folder: Path) -> None:
+    """Create ``folder`` and write a probe file; :class:`CacheError` if it cannot be."""
+    # One probe per process: two processes building the same map at once (a bench's workers)
+    # must not remove each other's.
+    probe = folder / f".hsplan-write-test-{os.getpid()}"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        try:
+            probe.write_bytes(b"")
+        finally:
+            probe.unlink(missing_ok=True)
+    except OSError as exc:
+        raise CacheError(
+            f"cache folder {folder} is not writable ({exc.strerror}); pass --cache DIR or set "
+            f"{CACHE_ENV}"
+        ) from None
+
+
+@contextmanager
+def build_lock(path: Path) -> Iterator[bool]:
+    """Hold an exclusive ``flock`` on :func:`lock_path` of the cache file ``path``, waiting
+    for another process that holds it. Yields whether the lock is held: False, and no lock,
+    where ``fcntl`` is missing or the lock file can be neither created nor opened. The lock
+    file stays after the lock is released (as is usual for ``flock``)."""
+    lock = lock_path(path)
+    fd = _open_lock(lock) if fcntl is not None else None
+    if fd is None:
+        _log.info("building without a lock: cannot open %s", lock)
+        yield False
+        return
+    try:
+        yield _flock(fd, lock)
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _flock(fd: int, lock: Path) -> bool:
+    """Lock ``fd`` exclusively, waiting if another process holds it; False if the file
+    system cannot lock (ENOLCK on some network file systems)."""
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            _log.info("waiting for %s: another process is building the reachability map", lock)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+    except OSError as exc:
+        _log.info("building without a lock: cannot lock %s (%s)", lock, exc.strerror)
+        return False
+    return True
+
+
+def _open_lock(lock: Path) -> int | None:
+    """A descriptor of ``lock`` (created if missing, read-only if not ours to write), or None."""
+    for flags in (os.O_RDWR | os.O_CREAT, os.O_RDONLY):
+        try:
+            return os.open(lock, flags, 0o666)
+        except OSError:
+            continue
+    return None
 
 
 def load_or_build(
@@ -324,34 +531,61 @@ def load_or_build(
     progress: Callable[[int, int], None] | None = None,
     rebuild: bool = False,
 ) -> tuple[ReachabilityMap, Path, bool]:
-    """The cached map, rebuilt if missing, stale or corrupt. Returns (map, file, built)."""
+    """The cached map, rebuilt if missing, stale or damaged. Returns (map, file, built).
+
+    An intact, current file is read without any lock, so readers never wait. A missing file
+    is built silently, a stale one (other robot, parameters or format) with an info log, a
+    damaged one with a :class:`CacheWarning` naming the file and the damage. Building
+    happens under :func:`build_lock`: the cache is checked again once the lock is held, so of
+    processes building the same map at once only the first builds and the others wait and
+    load its file; the file is written atomically, so an interrupted build or write leaves no
+    partial or temporary file (the empty lock file ``<file>.lock`` stays).
+    """
     params = params or ReachabilityParams()
     folder = cache_dir if cache_dir is not None else default_cache_dir()
     fingerprint = robot_fingerprint(robot, params)
     path = cache_path(robot, params, folder)
+    check: _Check | None = None
     if not rebuild:
         # One read per file per process: scenes loaded one after another share the map.
-        stamp = path.stat().st_mtime_ns if path.is_file() else None
         memo = _LOADED.get(path)
-        if memo is not None and memo[0] == stamp and memo[1].fingerprint == fingerprint:
+        if memo is not None and memo[0] == _stamp(path) and memo[1].fingerprint == fingerprint:
             return memo[1], path, False
-        cached = read_map(path, fingerprint)
-        if cached is not None:
-            _LOADED[path] = (stamp, cached)
-            return cached, path, False
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        # One probe per process: two processes building the same map at once (a bench's
-        # workers) must not remove each other's.
-        probe = folder / f".hsplan-write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink(missing_ok=True)
-    except OSError as exc:
-        raise CacheError(
-            f"cache folder {folder} is not writable ({exc.strerror}); pass --cache DIR or set "
-            f"{CACHE_ENV}"
-        ) from None
-    built = build_map(robot, params, progress=progress)
-    save_map(built, path)
-    _LOADED[path] = (path.stat().st_mtime_ns, built)
+        check = _loaded(path, fingerprint)
+        if check.reach is not None:
+            return check.reach, path, False
+    _ensure_writable(folder)
+    with build_lock(path) as locked:
+        if locked and check is not None:  # another process may have built it meanwhile
+            check = _loaded(path, fingerprint)
+            if check.reach is not None:
+                return check.reach, path, False
+        if check is not None and check.status == "damaged":
+            warnings.warn(
+                _damage_message(path, check.reason, "rebuilding it"), CacheWarning, stacklevel=2
+            )
+        elif check is not None and check.status == "stale":
+            _log.info("reachability cache %s is stale (%s); rebuilding", path, check.reason)
+        built = build_map(robot, params, progress=progress)
+        save_map(built, path)
+    _LOADED[path] = (_stamp(path), built)
     return built, path, True
+
+
+def _stamp(path: Path) -> tuple[int, int, int] | None:
+    """Inode, size and modification time [ns] of ``path``, None if missing: an atomic rewrite
+    changes the inode, an in-place one the size or time (which alone may not tick)."""
+    try:
+        stat = path.stat()
+    except OSError:
+        return None
+    return stat.st_ino, stat.st_size, stat.st_mtime_ns
+
+
+def _loaded(path: Path, fingerprint: str) -> _Check:
+    """:func:`_check_map`, remembering an intact map in :data:`_LOADED`."""
+    stamp = _stamp(path)
+    check = _check_map(path, fingerprint)
+    if check.reach is not None:
+        _LOADED[path] = (stamp, check.reach)
+    return check
