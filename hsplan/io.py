@@ -9,21 +9,73 @@ from pathlib import Path
 from hsplan.errors import HsplanError
 
 
-def write_atomic(path: str | Path, data: bytes | str) -> Path:
-    """Write ``data`` to ``path`` so that readers see the old file or the new one, never half."""
+def output_problem(path: str | Path, *, create_parent: bool = False) -> str | None:
+    """Why ``path`` cannot be written as a file (a folder, a missing or non-folder parent, a
+    read-only place), or None if it can. ``create_parent``: a missing parent will be made."""
     path = Path(path)
+    if path.name in ("", ".", ".."):
+        return "is a folder, not a file name"
+    if path.is_dir():
+        return "is a folder"
+    parent = path.parent
+    while create_parent and not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.exists():
+        return f"its folder {parent} does not exist"
+    if not parent.is_dir():
+        return f"{parent} is not a folder"
+    if not os.access(parent, os.W_OK | os.X_OK):
+        return f"its folder {parent} is not writable"
+    return None
+
+
+def check_output(path: str | Path, option: str, *, create_parent: bool = False) -> None:
+    """Raise :class:`HsplanError` naming ``option`` if ``path`` cannot be written; called
+    before work starts, so that a bad ``--out`` does not cost a planning run."""
+    problem = output_problem(path, create_parent=create_parent)
+    if problem is not None:
+        raise HsplanError(f"option '{option}': cannot write {path}: {problem}")
+
+
+def write_atomic(path: str | Path, data: bytes | str, *, create_parent: bool = False) -> Path:
+    """Write ``data`` to ``path`` so that readers see the old file or the new one, never half.
+
+    The data goes to a temporary file beside ``path`` (fsynced), which is then renamed over it;
+    on any failure or interruption the temporary file is removed. ``create_parent`` makes a
+    missing parent folder; otherwise a missing parent is an error.
+    """
+    path = Path(path)
+    problem = output_problem(path, create_parent=create_parent)
+    if problem is not None:
+        raise HsplanError(f"cannot write {path}: {problem}")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+        if create_parent:
+            path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     except OSError as exc:
-        raise HsplanError(f"cannot write {path}: {exc.strerror}") from None
+        raise HsplanError(f"cannot write {path}: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data.encode() if isinstance(data, str) else data)
             handle.flush()
             os.fsync(handle.fileno())
+        # mkstemp makes the file private (0600); give it the mode a plain open() would.
+        os.chmod(tmp, _mode_of(path))
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise HsplanError(f"cannot write {path}: {exc.strerror or exc}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _mode_of(path: Path) -> int:
+    """The permissions of the file ``path`` replaces, or 0666 less the umask for a new one."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0o022)
+        os.umask(umask)
+        return 0o666 & ~umask

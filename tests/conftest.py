@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from hsplan.config.loading import load_robot_config
 from hsplan.robot.model import RobotModel
@@ -28,3 +31,61 @@ def p1_path() -> Path:
 # Reachability maps are cached across test sessions in the repo's pytest cache folder (a
 # fresh clone, like CI's, builds them once).
 os.environ.setdefault("HSPLAN_CACHE_DIR", str(ROOT / ".pytest_cache" / "hsplan"))
+
+
+# Fuzz tests (hypothesis) repeat exactly in CI: derandomised, no example database on disk.
+# `HYPOTHESIS_PROFILE=explore pytest tests/test_fuzz.py` draws fresh random inputs instead.
+settings.register_profile(
+    "ci",
+    derandomize=True,
+    database=None,
+    deadline=None,
+    print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+settings.register_profile(
+    "explore", deadline=None, suppress_health_check=[HealthCheck.too_slow], print_blob=True
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def _result_files(folders: list[Path], since: float) -> list[Path]:
+    """JSON files written since ``since`` under ``folders`` that are result files."""
+    found = []
+    for folder in folders:
+        for path in folder.rglob("*.json") if folder.is_dir() else []:
+            if path.stat().st_mtime < since:
+                continue
+            try:
+                data = json.loads(path.read_text())
+            except (OSError, ValueError):
+                continue
+            if isinstance(data, dict) and {"planner", "status", "counters"} <= data.keys():
+                found.append(path)
+    return found
+
+
+@pytest.fixture(scope="session", autouse=True)
+def results_match_their_schema(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """Every result file the suite writes (in its temporary folders, or under results/)
+    validates against `hsplan schema result`; checked once all tests have run."""
+    import time
+
+    since = time.time() - 1.0
+    yield
+    from jsonschema import Draft202012Validator
+
+    from hsplan.cli.schema import SchemaKind, schema_of
+
+    validator = Draft202012Validator(schema_of(SchemaKind.result))
+    files = _result_files([tmp_path_factory.getbasetemp(), ROOT / "results"], since)
+    bad = []
+    for path in files:
+        errors = sorted(validator.iter_errors(json.loads(path.read_text())), key=str)
+        if errors:
+            first = errors[0]
+            where = "/".join(str(p) for p in first.absolute_path)
+            bad.append(f"{path}: {where}: {first.message}")
+    assert not bad, f"{len(bad)} of {len(files)} result files fail the schema: " + "; ".join(
+        bad[:5]
+    )

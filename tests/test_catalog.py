@@ -157,7 +157,9 @@ def test_observer_sees_progress_and_interrupt_keeps_the_best(p1: Problem) -> Non
 
     result = plan(p1, "coupled", Budget(max_samples=50_000), seed=4, observer=observe)
     assert result.stopped_by == "interrupt"
-    assert result.status is PlanStatus.SUCCESS and result.path is not None
+    assert result.status is PlanStatus.INTERRUPTED and result.path is not None
+    assert result.verification_resolution is not None, "the best path is re-checked"
+    assert result.status.exit_code == 130
     samples = [p.samples for p in seen]
     assert samples == sorted(samples) and samples[-1] == result.counters.samples
     assert seen[-1].best_cost == pytest.approx(result.final_cost)

@@ -106,7 +106,7 @@ def test_plan_start_in_collision_exit_2_with_status(tmp_path: Path) -> None:
             ["--set", "bogus=1"],
             "unknown coupled planner parameter 'bogus'; valid choices: batch, floor_filter, goals, k_rrg, max_edge, max_goals, resolution, rho_goal, search",
         ),
-        (["--set", "resolution=-1"], "resolution: Input should be greater than 0"),
+        (["--set", "resolution=-1"], "resolution: Input should be greater than or equal to 0.0001"),
         (["--set", "resolution"], "--set expects KEY=VALUE"),
         (["--time", "-3"], "Invalid value for '--time'"),
         (["--max-samples", "0"], "Invalid value for '--max-samples'"),

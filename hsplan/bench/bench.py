@@ -139,6 +139,10 @@ def run_bench(
         on_start(len(todo), len(before))
 
     def finished(record: dict[str, Any]) -> None:
+        if record.get("status") == "INTERRUPTED":
+            # Cut short by Ctrl-C (which reaches the workers too): not a result; --resume
+            # runs it again.
+            return
         store.append(record)
         if on_record is not None:
             on_record(record)

@@ -15,8 +15,9 @@ from typing import Any
 
 from pydantic import Field, field_validator, model_validator
 
-from hsplan.config.base import Frozen
+from hsplan.config.base import FileName, Frozen
 from hsplan.config.loading import load_model
+from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME, MAX_TRIALS
 
 
 class Entry(Frozen):
@@ -32,14 +33,18 @@ class Entry(Frozen):
 class BenchSpec(Frozen):
     """A benchmark: every entry on every scene, ``trials`` times, each within the budget."""
 
-    name: str = Field(min_length=1, description="Name of the bench (tables and logs).")
+    name: FileName = Field(description="Name of the bench (tables, logs, the default folder).")
     description: str = Field(default="", description="What the bench compares.")
     scenes: list[str] = Field(min_length=1, description="Scene files or bundled scene names.")
     entries: list[Entry] = Field(min_length=1, description="The planners compared.")
-    trials: int = Field(gt=0, description="Runs of each entry on each scene.")
-    time: float = Field(gt=0, allow_inf_nan=False, description="Budget of each run [s].")
-    max_samples: int | None = Field(default=None, gt=0, description="Sample cap of each run.")
-    seed: int = Field(default=0, ge=0, description="Base seed (goal resolution, run seeds).")
+    trials: int = Field(gt=0, le=MAX_TRIALS, description="Runs of each entry on each scene.")
+    time: float = Field(gt=0, le=MAX_TIME, description="Budget of each run [s].")
+    max_samples: int | None = Field(
+        default=None, gt=0, le=MAX_SAMPLES, description="Sample cap of each run."
+    )
+    seed: int = Field(
+        default=0, ge=0, le=MAX_SEED, description="Base seed (goal resolution, run seeds)."
+    )
 
     @field_validator("entries")
     @classmethod

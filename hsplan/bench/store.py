@@ -53,6 +53,7 @@ class RunStore:
                 json.dumps(
                     {"hsplan": __version__, "bench": spec.model_dump(mode="json")}, indent=2
                 ),
+                create_parent=True,
             )
             return store
         if not resume:

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+import warnings
+from typing import Annotated, Any, TextIO
 
 import typer
 from rich.table import Table as RichTable
@@ -49,3 +50,18 @@ def _root(
     ] = False,
 ) -> None:
     """hsplan: plan base and arm together only where it matters."""
+    warnings.showwarning = _show_warning
+
+
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """Warnings (a damaged cache being rebuilt) as one line on stderr, without source lines."""
+    from hsplan.cli.output import error_console
+
+    error_console().print(f"warning: {message}", markup=False)

@@ -11,10 +11,10 @@ from hsplan.cli.base import Table, app
 
 if TYPE_CHECKING:
     from hsplan.bench.spec import BenchSpec
-from hsplan.cli.output import bench_progress, console, error_console, user_errors
+from hsplan.cli.output import bench_progress, console, interruptible, user_errors
+from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME, MAX_TRIALS, MAX_WORKERS
 
 #: Exit code after Ctrl-C (128 + SIGINT), as shells report it.
-EXIT_INTERRUPTED = 130
 
 
 @app.command()
@@ -30,14 +30,24 @@ def bench(
         str | None,
         typer.Option(help="Comma-separated planners, one entry each (with scenes)."),
     ] = None,
-    trials: Annotated[int | None, typer.Option(min=1, help="Runs per entry and scene.")] = None,
-    time: Annotated[float | None, typer.Option(min=0.001, help="Budget of each run [s].")] = None,
-    max_samples: Annotated[
-        int | None, typer.Option(min=1, help="Sample cap of each run (with the time).")
+    trials: Annotated[
+        int | None, typer.Option(min=1, max=MAX_TRIALS, help="Runs per entry and scene.")
     ] = None,
-    seed: Annotated[int | None, typer.Option(min=0, help="Base seed of the runs.")] = None,
+    time: Annotated[
+        float | None, typer.Option(min=0.001, max=MAX_TIME, help="Budget of each run [s].")
+    ] = None,
+    max_samples: Annotated[
+        int | None,
+        typer.Option(min=1, max=MAX_SAMPLES, help="Sample cap of each run (with the time)."),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option(min=0, max=MAX_SEED, help="Base seed of the runs.")
+    ] = None,
     workers: Annotated[
-        int | None, typer.Option(min=1, help="Local worker processes (default: one per core).")
+        int | None,
+        typer.Option(
+            min=1, max=MAX_WORKERS, help="Local worker processes (default: one per core)."
+        ),
     ] = None,
     out: Annotated[
         Path | None, typer.Option(help="Bench folder (default results/bench-NAME).")
@@ -63,25 +73,21 @@ def bench(
         spec = spec_from_options(source, planners, trials, time, seed, max_samples)
         folder = out if out is not None else Path("results") / f"bench-{spec.name}"
         labels = [e.label for e in spec.entries]
-        try:
-            with bench_progress(labels) as (start, finished):
-                done = run_bench(
-                    spec,
-                    folder,
-                    resume=resume,
-                    workers=workers,
-                    executor=executor,
-                    scheduler=scheduler,
-                    on_start=start,
-                    on_record=finished,
-                )
-        except KeyboardInterrupt:
-            error_console().print(
-                f"interrupted: the finished runs are in {folder / 'runs.jsonl'}; finish the "
-                "bench with the same command and --resume",
-                markup=False,
+        resume_hint = (
+            f"the finished runs are in {folder / 'runs.jsonl'}; finish the bench with the same "
+            "command and --resume"
+        )
+        with interruptible(resume_hint), bench_progress(labels) as (start, finished):
+            done = run_bench(
+                spec,
+                folder,
+                resume=resume,
+                workers=workers,
+                executor=executor,
+                scheduler=scheduler,
+                on_start=start,
+                on_record=finished,
             )
-            raise typer.Exit(EXIT_INTERRUPTED) from None
     _show(done.folder, done.spec, done.records, claims)
 
 

@@ -18,6 +18,7 @@ from hsplan.errors import HsplanError
 EXIT_OK = 0
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  #: 128 + SIGINT, as shells report a Ctrl-C
 
 
 def _console(stderr: bool) -> Console:
@@ -48,9 +49,56 @@ def print_json(data: Any) -> None:
     sys.stdout.write(json.dumps(data, indent=2, sort_keys=False) + "\n")
 
 
+def _printable(text: str) -> str:
+    """``text`` with what a terminal cannot show (lone surrogates, control characters other
+    than newline and tab) escaped, so that printing a message never fails."""
+    text = text.encode("utf-8", "backslashreplace").decode("utf-8")
+    return "".join(c if c.isprintable() or c in "\n\t" else repr(c)[1:-1] for c in text)
+
+
 def report_error(error: HsplanError) -> None:
     """One paragraph on stderr naming the file, field and valid choices."""
-    error_console().print(f"error: {error}", markup=False)
+    error_console().print(f"error: {_printable(str(error))}", markup=False)
+
+
+@contextmanager
+def interruptible(what: str) -> Iterator[None]:
+    """Ctrl-C and SIGTERM end the command with a message and exit code 130 (no traceback).
+
+    SIGTERM is made to act like Ctrl-C (KeyboardInterrupt) inside the block, so that planners
+    stop the same way and files being written are removed, never left half-written.
+    """
+    import signal
+    import threading
+
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, signal.default_int_handler) if main else None
+    try:
+        yield
+    except Exception as error:
+        if not _caused_by_interrupt(error):
+            raise
+        error_console().print(f"interrupted: {what}", markup=False)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    except KeyboardInterrupt:
+        error_console().print(f"interrupted: {what}", markup=False)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _caused_by_interrupt(error: BaseException) -> bool:
+    """Whether ``error`` was raised because of a KeyboardInterrupt: a compiled kernel
+    interrupted by Ctrl-C surfaces as a ``SystemError`` caused by it."""
+    seen: set[int] = set()
+    current: BaseException | None = error
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt):
+            return True
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return False
 
 
 @contextmanager

@@ -10,8 +10,11 @@ import typer
 from hsplan.cli.base import Table, app
 from hsplan.cli.output import (
     EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
     build_progress,
     console,
+    error_console,
+    interruptible,
     live_planning,
     print_json,
     report_error,
@@ -19,12 +22,13 @@ from hsplan.cli.output import (
 )
 from hsplan.config.data import resolve_scene
 from hsplan.errors import (
-    ConfigError,
     GoalUnreachableError,
     HsplanError,
     ProblemError,
     StartInCollisionError,
 )
+from hsplan.io import check_output, write_atomic
+from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME
 from hsplan.problem import load_problem
 
 DEFAULT_PLANNER = "coupled"
@@ -47,20 +51,26 @@ def plan(
         typer.Option(
             "--time",
             min=0.001,
+            max=MAX_TIME,
             help="Wall-clock budget [s] (default 30 without --max-samples).",
         ),
     ] = None,
     max_samples: Annotated[
-        int | None, typer.Option(min=1, help="Cap on samples drawn (deterministic budget).")
+        int | None,
+        typer.Option(min=1, max=MAX_SAMPLES, help="Cap on samples drawn (deterministic budget)."),
     ] = None,
     first: Annotated[
         bool, typer.Option("--first", help="Stop at the first solution (after its re-check).")
     ] = False,
     cost: Annotated[
         float | None,
-        typer.Option("--cost", min=0.0, help="Stop once the best path costs at most COST."),
+        typer.Option(
+            "--cost", min=1e-6, max=1e9, help="Stop once the best path costs at most COST."
+        ),
     ] = None,
-    seed: Annotated[int, typer.Option(help="Seed of every random choice.")] = 0,
+    seed: Annotated[
+        int, typer.Option(min=0, max=MAX_SEED, help="Seed of every random choice.")
+    ] = 0,
     out: Annotated[
         Path | None,
         typer.Option(help="Result JSON file (default results/<scene>-<planner>-<seed>.json)."),
@@ -82,8 +92,10 @@ def plan(
     """Plan a path for a scene; write the path and statistics as JSON.
 
     Stops at the time limit or sample cap, or earlier with --first or --cost; the result
-    records why (`stopped_by`). Exit code 0: path found; 1: no path within the budget; 2: bad
-    input or a problem that cannot be planned (start invalid, goal unreachable).
+    records why (`stopped_by`). Exit code 0: path found; 1: no path within the budget (or a
+    path the final re-check rejected); 2: bad input or a problem that cannot be planned (start
+    invalid, goal unreachable); 130: interrupted by Ctrl-C or SIGTERM (the best path so far is
+    written with status INTERRUPTED; nothing is written if there was none).
     """
     from hsplan.planning import Budget, PlanResult, PlanStatus
     from hsplan.planning import plan as run_plan
@@ -93,69 +105,76 @@ def plan(
         scene_path = resolve_scene(scene)
         overrides = parse_overrides(set_ or [])
         params = resolve_params(planner, overrides)
-        if cost is not None and cost <= 0:
-            raise ConfigError(f"--cost must be positive, got {cost}")
         budget = Budget(
             time=time if time is not None or max_samples is not None else 30.0,
             max_samples=max_samples,
             first=first,
             cost=cost,
         )
-    try:
-        with build_progress("reachability map (first use)") as progress:
-            problem = load_problem(scene_path, seed=seed, progress=progress)
-    except ProblemError as error:
-        report_error(error)
-        status = (
-            PlanStatus.INVALID_START
-            if isinstance(error, StartInCollisionError)
-            else (
-                PlanStatus.GOAL_UNREACHABLE
-                if isinstance(error, GoalUnreachableError)
-                else PlanStatus.INVALID_INPUT
-            )
-        )
-        failed = PlanResult(
-            scene=scene_path.stem,
-            robot="",
-            planner=planner,
-            parameters=params.model_dump(),
-            seed=seed,
-            budget=budget,
-            status=status,
-            message=str(error),
-        )
-        with user_errors():
-            _emit(failed, out, scene_path.stem, as_json)
-        raise typer.Exit(EXIT_BAD_INPUT) from None
-    except HsplanError as error:
-        report_error(error)
-        raise typer.Exit(EXIT_BAD_INPUT) from None
-    with user_errors():
-        title = f"{problem.name} / {planner}"
-        live = live_planning(title, budget.time, budget.max_samples, enabled=not (quiet or as_json))
-        with live as observer:
-            result = run_plan(problem, planner, budget, seed, overrides, observer)
-        target = _emit(result, out, problem.name, as_json)
+        if out is not None:
+            check_output(out, "--out")
         if plot is not None:
-            from hsplan.plot import plot_plan
+            check_output(plot, "--plot")
+    with interruptible("stopped before a path was found; nothing written"):
+        try:
+            with build_progress("reachability map (first use)") as progress:
+                problem = load_problem(scene_path, seed=seed, progress=progress)
+        except ProblemError as error:
+            report_error(error)
+            status = (
+                PlanStatus.INVALID_START
+                if isinstance(error, StartInCollisionError)
+                else (
+                    PlanStatus.GOAL_UNREACHABLE
+                    if isinstance(error, GoalUnreachableError)
+                    else PlanStatus.INVALID_INPUT
+                )
+            )
+            failed = PlanResult(
+                scene=scene_path.stem,
+                robot="",
+                planner=planner,
+                parameters=params.model_dump(),
+                seed=seed,
+                budget=budget,
+                status=status,
+                message=str(error),
+            )
+            with user_errors():
+                _emit(failed, out, scene_path.stem, as_json)
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+        except HsplanError as error:
+            report_error(error)
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+        with user_errors():
+            title = f"{problem.name} / {planner}"
+            live = live_planning(
+                title, budget.time, budget.max_samples, enabled=not (quiet or as_json)
+            )
+            with live as observer:
+                result = run_plan(problem, planner, budget, seed, overrides, observer)
+            if result.status is PlanStatus.INTERRUPTED and result.path is None:
+                error_console().print(
+                    "interrupted: no path found yet; nothing written", markup=False
+                )
+                raise typer.Exit(EXIT_INTERRUPTED)
+            target = _emit(result, out, problem.name, as_json)
+            if plot is not None:
+                from hsplan.plot import plot_plan
 
-            plot_plan(problem, result, plot)
+                plot_plan(problem, result, plot)
     if not (as_json or quiet):
         _print_plan(result, target, plot)
     raise typer.Exit(result.status.exit_code)
 
 
 def _emit(result: Any, out: Path | None, scene_name: str, as_json: bool) -> Path:
-    from hsplan.io import write_atomic
-
+    planner = result.planner.replace(":", "-")
     target = (
-        out
-        if out is not None
-        else Path("results") / f"{scene_name}-{result.planner}-{result.seed}.json"
+        out if out is not None else Path("results") / f"{scene_name}-{planner}-{result.seed}.json"
     )
     text = result.model_dump_json(indent=2)
-    write_atomic(target, text + "\n")
+    write_atomic(target, text + "\n", create_parent=out is None)
     if as_json:
         typer.echo(text)
     return target

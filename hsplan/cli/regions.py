@@ -13,6 +13,7 @@ from hsplan.cli.base import Table, app
 from hsplan.cli.output import (
     build_progress,
     console,
+    interruptible,
     print_json,
     user_errors,
 )
@@ -24,6 +25,8 @@ from hsplan.config.loading import (
 from hsplan.errors import (
     ConfigError,
 )
+from hsplan.io import check_output, write_atomic
+from hsplan.limits import MAX_SEED
 from hsplan.problem import load_problem
 from hsplan.robot.model import RobotModel
 
@@ -45,7 +48,8 @@ def regions(
         ),
     ] = None,
     samples: Annotated[
-        int | None, typer.Option(help="'precompute': arm samples (default 400000).")
+        int | None,
+        typer.Option(min=1, max=100_000_000, help="'precompute': arm samples (default 400000)."),
     ] = None,
     rebuild: Annotated[bool, typer.Option(help="'precompute': rebuild even if cached.")] = False,
     out: Annotated[
@@ -54,7 +58,10 @@ def regions(
     plot: Annotated[
         Path | None, typer.Option(help="Also write a top-down PNG (the paper's Fig. 2).")
     ] = None,
-    seed: Annotated[int, typer.Option(help="Seed of goal resolution and region probes.")] = 0,
+    seed: Annotated[
+        int,
+        typer.Option(min=0, max=MAX_SEED, help="Seed of goal resolution and region probes."),
+    ] = 0,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the JSON summary instead of a table.")
     ] = False,
@@ -64,7 +71,10 @@ def regions(
     (.npz), a JSON summary beside it and, with --plot, a PNG."""
     from hsplan.regions.reachability import ReachabilityParams, load_or_build
 
-    with user_errors():
+    with (
+        interruptible("nothing written (a reachability map being built is not kept)"),
+        user_errors(),
+    ):
         if target == "precompute":
             if robot is None:
                 raise ConfigError(
@@ -104,16 +114,20 @@ def regions(
         from hsplan.regions.regions import compute_regions, save_regions
 
         scene_path = resolve_scene(target)
+        default_out = out is None
+        if out is not None:
+            check_output(out, "--out")
+            check_output(out.with_suffix(".json"), "--out")
+        if plot is not None:
+            check_output(plot, "--plot")
         with build_progress("reachability map") as progress:
             problem = load_problem(scene_path, seed=seed, cache_dir=cache, progress=progress)
         reach, _, _ = load_or_build(problem.robot, cache_dir=cache)
         result = compute_regions(problem, reach)
         grid_file = out if out is not None else Path("results") / f"{problem.name}-regions.npz"
-        save_regions(result, grid_file)
+        save_regions(result, grid_file, create_parent=default_out)
         summary = {**result.summary(), "file": str(grid_file)}
         summary_file = grid_file.with_suffix(".json")
-        from hsplan.io import write_atomic
-
         write_atomic(summary_file, json.dumps(summary, indent=2) + "\n")
         if plot is not None:
             from hsplan.plot import plot_regions

@@ -13,6 +13,7 @@ from hsplan.cli.output import (
     EXIT_BAD_INPUT,
     build_progress,
     console,
+    interruptible,
     print_json,
     report_error,
 )
@@ -24,6 +25,7 @@ from hsplan.config.loading import (
 from hsplan.errors import (
     HsplanError,
 )
+from hsplan.limits import MAX_SEED
 from hsplan.problem import Problem, build_problem
 from hsplan.robot.model import RobotModel
 
@@ -59,7 +61,9 @@ def validate(
             show_default=False,
         ),
     ],
-    seed: Annotated[int, typer.Option(help="Seed of goal resolution by IK.")] = 0,
+    seed: Annotated[
+        int, typer.Option(min=0, max=MAX_SEED, help="Seed of goal resolution by IK.")
+    ] = 0,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print JSON instead of a summary.")
     ] = False,
@@ -68,31 +72,32 @@ def validate(
     robots: dict[Path, RobotModel] = {}
     records: list[dict[str, Any]] = []
     failures = 0
-    for reference in scenes:
-        start = perf_counter()
-        path = Path(reference)
-        try:
-            path = resolve_scene(reference)
-            scene = load_scene(path)
-            config, config_path = load_robot_config(
-                scene.robot, relative_to=path.parent, source=path
-            )
-            key = config_path.resolve()
-            if key not in robots:
-                robots[key] = RobotModel(config, config_path)
-            with build_progress("reachability map (first use)") as progress:
-                problem = build_problem(
-                    scene, path, seed=seed, robot=robots[key], progress=progress
+    with interruptible("validation stopped"):
+        for reference in scenes:
+            start = perf_counter()
+            path = Path(reference)
+            try:
+                path = resolve_scene(reference)
+                scene = load_scene(path)
+                config, config_path = load_robot_config(
+                    scene.robot, relative_to=path.parent, source=path
                 )
-        except HsplanError as error:
-            failures += 1
-            records.append(
-                {"file": str(path), "error": str(error), "error_type": type(error).__name__}
-            )
-            if not as_json:
-                report_error(error)
-            continue
-        records.append(problem_summary(problem, perf_counter() - start))
+                key = config_path.resolve()
+                if key not in robots:
+                    robots[key] = RobotModel(config, config_path)
+                with build_progress("reachability map (first use)") as progress:
+                    problem = build_problem(
+                        scene, path, seed=seed, robot=robots[key], progress=progress
+                    )
+            except HsplanError as error:
+                failures += 1
+                records.append(
+                    {"file": str(path), "error": str(error), "error_type": type(error).__name__}
+                )
+                if not as_json:
+                    report_error(error)
+                continue
+            records.append(problem_summary(problem, perf_counter() - start))
     if as_json:
         print_json(records)
     else:

@@ -7,15 +7,22 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-Vec3 = tuple[float, float, float]
-Quaternion = tuple[float, float, float, float]
-PositiveFloat = Annotated[float, Field(gt=0.0)]
+from hsplan.limits import MAX_MAGNITUDE
+
+#: A finite number within +-MAX_MAGNITUDE (a coordinate [m], an angle [rad], a joint value).
+Coordinate = Annotated[float, Field(ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)]
+Vec3 = tuple[Coordinate, Coordinate, Coordinate]
+Quaternion = tuple[Coordinate, Coordinate, Coordinate, Coordinate]
+PositiveFloat = Annotated[float, Field(gt=0.0, le=MAX_MAGNITUDE)]
+#: A name that is also part of file names (results, caches): letters, digits, '_', '-', '.',
+#: not starting with '.'.
+FileName = Annotated[str, Field(min_length=1, max_length=100, pattern=r"^[\w-][\w.-]*$")]
 
 
 class Frozen(BaseModel):
-    """Immutable model that refuses unknown keys."""
+    """Immutable model that refuses unknown keys and non-finite numbers (nan, inf)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class Orientation(Frozen):

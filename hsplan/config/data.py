@@ -148,7 +148,7 @@ def copy_examples(destination: Path, *, force: bool = False) -> list[Path]:
             f"DIR: {len(clashes)} file(s) already exist ({shown}); pass --force to overwrite them"
         )
     for source, target in pairs:
-        write_atomic(target, source.read_bytes())
+        write_atomic(target, source.read_bytes(), create_parent=True)
     return [target for _, target in pairs]
 
 

@@ -12,6 +12,7 @@ from hsplan.config.data import config_names, find_config
 from hsplan.config.robot import RobotConfig
 from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, UnknownNameError
+from hsplan.limits import MAX_FILE_BYTES, MAX_YAML_DEPTH, MAX_YAML_NODES
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -25,6 +26,8 @@ def _line_index(node: yaml.Node, prefix: tuple[Any, ...], out: dict[tuple[Any, .
     out[prefix] = node.start_mark.line + 1
     if isinstance(node, yaml.MappingNode):
         for key, value in node.value:
+            if not isinstance(key, yaml.ScalarNode):
+                continue
             _line_index(value, (*prefix, key.value), out)
             out.setdefault((*prefix, key.value), key.start_mark.line + 1)
     elif isinstance(node, yaml.SequenceNode):
@@ -32,26 +35,161 @@ def _line_index(node: yaml.Node, prefix: tuple[Any, ...], out: dict[tuple[Any, .
             _line_index(item, (*prefix, i), out)
 
 
-def _read_yaml(path: Path) -> tuple[Any, dict[tuple[Any, ...], int]]:
+#: libyaml's parser where PyYAML was built with it (several times faster), else PyYAML's own.
+_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Source:
+    """Where YAML text comes from, for messages: a file (with line numbers) or an option."""
+
+    def __init__(self, name: str | Path, lines: bool) -> None:
+        self.name, self.lines = str(name), lines
+
+    def at(self, mark: Any) -> str:
+        return f"{self.name}:{mark.line + 1}" if self.lines and mark is not None else self.name
+
+
+def _check_nesting(text: str, path: _Source) -> None:
+    """Refuse nesting deeper than MAX_YAML_DEPTH before the (recursive) composer sees it.
+    The event parser is iterative, so this pass cannot overflow the stack."""
+    depth = 0
+    too_deep = f"lists and mappings nested more than {MAX_YAML_DEPTH} deep"
     try:
-        text = path.read_text(encoding="utf-8")
+        for event in yaml.parse(text, Loader=_LOADER):
+            if isinstance(event, yaml.CollectionStartEvent):
+                depth += 1
+                if depth > MAX_YAML_DEPTH:
+                    raise ConfigError(too_deep, source=path.at(event.start_mark))
+            elif isinstance(event, yaml.CollectionEndEvent):
+                depth -= 1
+    except yaml.MarkedYAMLError as exc:
+        if "nesting depth" in str(exc.problem):  # libyaml's own (higher) limit
+            raise ConfigError(too_deep, source=path.at(exc.problem_mark)) from None
+        raise
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def _check_expansion(root: yaml.Node, path: _Source) -> None:
+    """Refuse recursive aliases, and files whose aliases expand past MAX_YAML_NODES nodes or
+    MAX_YAML_DEPTH levels (each node is counted once per use, as validation would see it);
+    refuse duplicate keys in a mapping. Iterative, over the node graph."""
+    size: dict[int, int] = {}
+    depth: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, finished = stack.pop()
+        key = id(node)
+        kids = _children(node)
+        if finished:
+            on_path.discard(key)
+            size[key] = 1 + sum(size[id(k)] for k in kids)
+            depth[key] = 1 + max((depth[id(k)] for k in kids), default=0)
+            if size[key] > MAX_YAML_NODES or depth[key] > MAX_YAML_DEPTH:
+                what = (
+                    f"more than {MAX_YAML_NODES:,} values"
+                    if size[key] > MAX_YAML_NODES
+                    else f"lists and mappings nested more than {MAX_YAML_DEPTH} deep"
+                )
+                raise ConfigError(f"its aliases expand to {what}", source=path.at(node.start_mark))
+            continue
+        if key in size:
+            continue
+        on_path.add(key)
+        stack.append((node, True))
+        if isinstance(node, yaml.MappingNode):
+            _check_duplicate_keys(node, path)
+        for kid in kids:
+            if id(kid) in on_path:
+                raise ConfigError(
+                    "recursive alias: a list or mapping contains itself",
+                    source=path.at(kid.start_mark),
+                )
+            if id(kid) not in size:
+                stack.append((kid, False))
+
+
+def _check_duplicate_keys(node: yaml.MappingNode, path: _Source) -> None:
+    seen: set[str] = set()
+    for key, _ in node.value:
+        if isinstance(key, yaml.ScalarNode) and key.tag != "tag:yaml.org,2002:merge":
+            if key.value in seen:
+                raise ConfigError(
+                    f"key '{key.value}' appears twice in the same mapping",
+                    source=path.at(key.start_mark),
+                )
+            seen.add(key.value)
+
+
+def _decode(raw: bytes, path: Path) -> str:
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ConfigError(
+            f"not UTF-8 text (byte 0x{raw[exc.start]:02x}); save the file as UTF-8",
+            source=f"{path}:{line}",
+        ) from None
+
+
+def _read_yaml(path: Path) -> tuple[Any, dict[tuple[Any, ...], int]]:
+    """Parse a YAML file into plain data and a (key path -> line) index, within the limits of
+    :mod:`hsplan.limits`: at most MAX_FILE_BYTES, UTF-8, nested at most MAX_YAML_DEPTH deep,
+    expanding to at most MAX_YAML_NODES values, no recursive aliases, no duplicate keys."""
+    try:
+        with path.open("rb") as handle:
+            raw = handle.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError("file not found", source=path) from None
+    except IsADirectoryError:
+        raise ConfigError("is a folder, not a YAML file", source=path) from None
     except OSError as exc:
         raise ConfigError(f"cannot read file ({exc.strerror})", source=path) from None
-    try:
-        data = yaml.safe_load(text)
-        node = yaml.compose(text)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark
-        line = f":{mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"malformed YAML: {exc.problem or exc}", source=f"{path}{line}") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"malformed YAML: {exc}", source=path) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(
+            f"file is larger than {MAX_FILE_BYTES // 2**20} MB, the limit for a scene, robot, "
+            "planner or bench file",
+            source=path,
+        )
+    text = _decode(raw, path)
+    data, node = parse_yaml(text, path)
     lines: dict[tuple[Any, ...], int] = {}
     if node is not None:
         _line_index(node, (), lines)
     return data, lines
+
+
+def parse_yaml(
+    text: str, source: str | Path, *, lines: bool = True
+) -> tuple[Any, yaml.Node | None]:
+    """Parse YAML text (a file's, or a ``--set`` value) into plain data and its node tree,
+    refusing nesting deeper than MAX_YAML_DEPTH, recursive aliases, aliases expanding past
+    MAX_YAML_NODES values and duplicate keys; every error is a :class:`ConfigError` naming
+    ``source`` (with the line, if ``lines``)."""
+    where = _Source(source, lines)
+    try:
+        _check_nesting(text, where)
+        loader = _LOADER(text)
+        try:
+            node = loader.get_single_node()
+            if node is not None:
+                _check_expansion(node, where)
+            data = loader.construct_document(node) if node is not None else None
+        finally:
+            loader.dispose()
+    except yaml.MarkedYAMLError as exc:
+        problem = exc.problem or exc
+        raise ConfigError(f"malformed YAML: {problem}", source=where.at(exc.problem_mark)) from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"malformed YAML: {exc}", source=source) from None
+    return data, node
 
 
 _TAGS = {"box", "cylinder", "sphere", "mesh", "str"}

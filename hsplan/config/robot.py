@@ -9,7 +9,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from hsplan.config.base import Frozen, PositiveFloat, Vec3
+from hsplan.config.base import Coordinate, FileName, Frozen, PositiveFloat, Vec3
 
 
 class ModelSource(Frozen):
@@ -62,7 +62,9 @@ class RegionSpheres(Frozen):
 class RobotConfig(Frozen):
     """A mobile manipulator: planar base + one planned arm, everything else locked."""
 
-    name: str
+    name: FileName = Field(
+        description="Robot name, used in cache file names: letters, digits, '_', '-', '.'."
+    )
     description: str = ""
     urdf: ModelSource
     srdf: ModelSource | None = Field(
@@ -71,18 +73,18 @@ class RobotConfig(Frozen):
     base: BaseSpec = Field(default_factory=BaseSpec)
     arm_joints: list[str] = Field(min_length=1, description="Planned arm joints, base to tip.")
     end_effector: str = Field(description="URDF frame (link) of the end effector.")
-    locked_joints: dict[str, float] = Field(
+    locked_joints: dict[str, Coordinate] = Field(
         default_factory=dict,
         description="Value of every joint that is not planned [rad or m]; a joint missing "
         "here is locked at its neutral value clipped into its limits.",
     )
-    postures: dict[str, list[float]] = Field(
+    postures: dict[str, list[Coordinate]] = Field(
         description="Named arm postures, one value per arm joint [rad]."
     )
     disable_collisions: list[tuple[str, str]] = Field(
         default_factory=list, description="Extra link pairs whose self-collision is ignored."
     )
-    metric_weights: list[float] | None = Field(
+    metric_weights: list[PositiveFloat] | None = Field(
         default=None,
         description="Override of the Eq. 3 weights (x, y, theta, arm joints...); by default "
         "w_x = w_y = 1 and each angular DoF is weighted by its distance to the end effector.",

@@ -10,7 +10,16 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from hsplan.config.base import Frozen, Orientation, PositiveFloat, Quaternion, Vec3
+from hsplan.config.base import (
+    Coordinate,
+    FileName,
+    Frozen,
+    Orientation,
+    PositiveFloat,
+    Quaternion,
+    Vec3,
+)
+from hsplan.limits import MAX_OBSTACLES
 
 
 class _Placed(Frozen):
@@ -74,8 +83,8 @@ Obstacle = Annotated[
 class Workspace(Frozen):
     """Bounds of the base position [m]; theta is always [-pi, pi)."""
 
-    x: tuple[float, float]
-    y: tuple[float, float]
+    x: tuple[Coordinate, Coordinate]
+    y: tuple[Coordinate, Coordinate]
 
     @model_validator(mode="after")
     def _ordered(self) -> Workspace:
@@ -89,7 +98,7 @@ class Start(Frozen):
     """The start configuration: base pose and arm joints."""
 
     base: Vec3 = Field(description="Base x [m], y [m], theta [rad] in the world frame.")
-    arm: str | list[float] = Field(
+    arm: str | list[Coordinate] = Field(
         description="A posture name of the robot config, or one value per arm joint [rad]."
     )
 
@@ -99,7 +108,7 @@ class Goal(Frozen):
 
     position: Vec3 = Field(description="End-effector position in the world frame [m].")
     orientation: Orientation = Field(description="End-effector orientation in the world frame.")
-    configuration: list[float] | None = Field(
+    configuration: list[Coordinate] | None = Field(
         default=None,
         description="Explicit goal configuration (x, y, theta, arm joints...) [m, rad]; "
         "if omitted, one is found by inverse kinematics.",
@@ -109,13 +118,15 @@ class Goal(Frozen):
 class Scene(Frozen):
     """A mobile manipulation problem: where the robot is, what is around it, what it must reach."""
 
-    name: str = Field(description="Scene name, used in result file names.")
+    name: FileName = Field(
+        description="Scene name, used in result file names: letters, digits, '_', '-', '.'."
+    )
     description: str = Field(default="", description="Free text.")
     robot: str = Field(
         description="A robot config name in configs/robots/, or a path to a robot YAML file."
     )
     workspace: Workspace
-    obstacles: list[Obstacle] = Field(default_factory=list)
+    obstacles: list[Obstacle] = Field(default_factory=list, max_length=MAX_OBSTACLES)
     start: Start
     goal: Goal
     predefined_posture: str = Field(

@@ -37,25 +37,35 @@ def plan(
         if problem_text:
             return result.model_copy(
                 update={
-                    "status": PlanStatus.TIMED_OUT,
+                    "status": PlanStatus.INVALID_PATH,
                     "path": None,
                     "final_cost": None,
-                    "message": problem_text,
+                    "message": f"the final re-check rejected {planner}'s path: it {problem_text} "
+                    "(a planner bug: please report it with the scene and seed)",
                 }
             )
         result = result.model_copy(update={"verification_resolution": resolution})
+    if result.stopped_by == "interrupt":
+        found = result.path is not None
+        result = result.model_copy(
+            update={
+                "status": PlanStatus.INTERRUPTED,
+                "message": "interrupted; "
+                + ("the path is the best found so far" if found else "no path found before"),
+            }
+        )
     return result
 
 
 def _path_problem(problem: Problem, path: np.ndarray, resolution: float) -> str:
     if not np.allclose(path[0], problem.start):
-        return "rejected: the path does not begin at the start"
+        return "does not begin at the start"
     pos, rot = pose_error(problem.robot.ee_pose(path[-1]), problem.goal_pose)
     if pos > 1e-3 or rot > 1e-2:
-        return "rejected: the path does not end at the target pose"
+        return "does not end at the target pose"
     bad = first_invalid_segment(problem, path, resolution)
     if bad is not None:
-        return f"rejected: segment {bad} collides when re-checked at resolution {resolution:g}"
+        return f"collides in segment {bad} when re-checked at resolution {resolution:g}"
     return ""
 
 

@@ -14,24 +14,34 @@ from hsplan.problem import Problem
 
 
 class PlannerParams(BaseModel):
-    """Parameters of a planner; every planner extends this with its own fields."""
+    """Parameters of a planner; every planner extends this with its own fields. Numbers are
+    finite and within ranges that keep memory and time bounded."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class EngineParams(PlannerParams):
     """Parameters of the LazyPRM* engine, shared by the planners built on it."""
 
     k_rrg: float | None = Field(
-        default=None, gt=0, description="k = ceil(k_rrg log(n + 1)); default 1.5 e + e / d."
+        default=None,
+        gt=0,
+        le=100,
+        description="k = ceil(k_rrg log(n + 1)); default 1.5 e + e / d.",
     )
     resolution: float = Field(
-        default=0.01, gt=0, description="Edge collision-check step in metric units (~[m])."
+        default=0.01,
+        ge=1e-4,
+        le=1.0,
+        description="Edge collision-check step in metric units (~[m]).",
     )
-    batch: int = Field(default=32, gt=0, description="Samples drawn and checked per batch.")
+    batch: int = Field(
+        default=32, gt=0, le=100_000, description="Samples drawn and checked per batch."
+    )
     max_edge: float | None = Field(
         default=None,
         gt=0,
+        le=1e4,
         description="Longest edge in metric units (~[m]): farther neighbours are not connected; "
         "null: unbounded.",
     )
@@ -55,7 +65,9 @@ class LazyPRMParams(EngineParams):
     rho_goal: float = Field(
         default=0.01, ge=0, le=1, description="multi: share of samples spent on a new goal."
     )
-    max_goals: int = Field(default=50, ge=1, description="multi: most goal configurations.")
+    max_goals: int = Field(
+        default=50, ge=1, le=10_000, description="multi: most goal configurations."
+    )
 
 
 class Planner(ABC):

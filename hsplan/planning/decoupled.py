@@ -66,6 +66,7 @@ class DecoupledParams(EngineParams):
     retries: int = Field(
         default=1,
         ge=0,
+        le=100,
         description="Other goal base poses tried when the arm stage finds no path within "
         "1 / (1 + retries) of its share.",
     )

@@ -50,18 +50,29 @@ class HarmoniousParams(LazyPRMParams):
         default="region", description="Region-specific k-NN (Sec. IV-C) or plain k-NN."
     )
     volume_scale: float = Field(
-        default=1.0, gt=0, description="Multiplies the R_m cells' hyper-volume (Eq. 1)."
+        default=1.0, gt=0, le=1e6, description="Multiplies the R_m cells' hyper-volume (Eq. 1)."
     )
     regions: str | None = Field(
         default=None, description="A regions file (hsplan regions --out) instead of computing."
     )
-    region_resolution: float = Field(default=0.1, gt=0, description="Base grid cell [m].")
-    region_theta_resolution: float = Field(
-        default=float(np.pi / 6), gt=0, description="Base grid heading cell [rad]."
+    region_resolution: float = Field(
+        default=0.1, ge=0.01, le=10.0, description="Base grid cell [m]."
     )
-    region_floor_resolution: float = Field(default=0.05, gt=0, description="GVG floor cell [m].")
-    region_probes: int = Field(default=8, gt=0, description="Base poses looked up per cell.")
-    region_headings: int = Field(default=2, gt=0, description="Headings tried along the GVG.")
+    region_theta_resolution: float = Field(
+        default=float(np.pi / 6),
+        ge=0.01,
+        le=float(2 * np.pi),
+        description="Base grid heading cell [rad].",
+    )
+    region_floor_resolution: float = Field(
+        default=0.05, ge=0.005, le=1.0, description="GVG floor cell [m]."
+    )
+    region_probes: int = Field(
+        default=8, gt=0, le=1000, description="Base poses looked up per cell."
+    )
+    region_headings: int = Field(
+        default=2, gt=0, le=64, description="Headings tried along the GVG."
+    )
 
 
 class HarmoniousPlanner(Planner):

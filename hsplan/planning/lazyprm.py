@@ -27,6 +27,7 @@ import numpy as np
 from hsplan.planning import edges, graph, lpastar, nn
 from hsplan.planning.arrays import GrowingArray
 from hsplan.planning.graph import Components, Roadmap
+from hsplan.planning.interrupt import stop_on_signals
 from hsplan.planning.lpastar import IncrementalSearch
 from hsplan.planning.parts import Connector, GoalSource, Sampler
 from hsplan.planning.result import Budget, CostPoint, Counters, Observer, Progress, StopReason
@@ -310,8 +311,10 @@ class LazyPRMStar:
         """Plan within ``budget``. ``started`` (a ``perf_counter`` time, default now) is when
         the planner's clock started: the deadline and every reported time count from it, so
         that a planner's own preparation (region identification) is inside the budget.
-        ``observer`` gets a :class:`Progress` after every batch. Ctrl-C (KeyboardInterrupt)
-        ends planning with the best path found so far (``stopped_by = "interrupt"``).
+        ``observer`` gets a :class:`Progress` after every batch. Ctrl-C (or SIGTERM, see
+        :mod:`hsplan.planning.interrupt`) ends planning after the current batch with the best
+        path found so far (``stopped_by = "interrupt"``), as does a KeyboardInterrupt raised
+        by the observer.
         ``first_by = (time, samples)`` gives up early (``stopped_by = "time"``) when no path
         exists at that ``perf_counter`` time or that many samples (``inf`` / a huge count:
         never), and otherwise plans on to the budget's end (a decoupled arm stage that may
@@ -326,84 +329,90 @@ class LazyPRMStar:
         initial_time: float | None = None
         stopped_by: StopReason = "time"
         try:
-            self._add_vertices(self.start[None], np.full(1, self.start_tag))
-            for goal in self.goal_source.initial(rng):
-                self._add_goal(np.asarray(goal, dtype=float))
-            searched_at = 0
-            sampled_at = 0
-            search_work = 0
-            while True:
-                if self.counters.samples >= cap:
-                    stopped_by = "samples"
-                    break
-                if perf_counter() >= deadline:
-                    stopped_by = "time"
-                    break
-                if best_path is None and first_by is not None:
-                    if perf_counter() >= first_by[0]:
-                        stopped_by = "time"
+            with stop_on_signals() as stop:
+                self._add_vertices(self.start[None], np.full(1, self.start_tag))
+                for goal in self.goal_source.initial(rng):
+                    self._add_goal(np.asarray(goal, dtype=float))
+                searched_at = 0
+                sampled_at = 0
+                search_work = 0
+                while True:
+                    if stop:
+                        stopped_by = "interrupt"
                         break
-                    if self.counters.samples >= first_by[1]:
+                    if self.counters.samples >= cap:
                         stopped_by = "samples"
                         break
-                n = int(min(self.batch, cap - self.counters.samples))
-                if best_path is None and first_by is not None:
-                    n = int(min(n, first_by[1] - self.counters.samples))
-                start = perf_counter()
-                rho_goal = self.goal_source.probability  # 0 once the source has all its goals
-                goal_slots = int((rng.random(n) < rho_goal).sum()) if rho_goal > 0 else 0
-                if not self.goal_ids and rho_goal > 0:
-                    goal_slots = max(goal_slots, 1)
-                qs, tags = self.sampler.sample(rng, n - goal_slots)
-                self.counters.time_sampling += perf_counter() - start
-                self.counters.samples += n
-                for _ in range(goal_slots):
+                    if perf_counter() >= deadline:
+                        stopped_by = "time"
+                        break
+                    if best_path is None and first_by is not None:
+                        if perf_counter() >= first_by[0]:
+                            stopped_by = "time"
+                            break
+                        if self.counters.samples >= first_by[1]:
+                            stopped_by = "samples"
+                            break
+                    n = int(min(self.batch, cap - self.counters.samples))
+                    if best_path is None and first_by is not None:
+                        n = int(min(n, first_by[1] - self.counters.samples))
                     start = perf_counter()
-                    drawn = self.goal_source.draw(rng)
-                    self.counters.time_goals += perf_counter() - start
-                    if drawn is not None:
-                        self._add_goal(drawn)
-                free = self._check_states(qs)
-                if free.any():
-                    self._add_vertices(qs[free], tags[free])
-                # Search when the roadmap has grown by a share of its size since the last
-                # search (every batch while there is no solution): a count, so runs repeat.
-                due = best_path is None or (
-                    len(self.states) - searched_at >= SEARCH_GROWTH * len(self.states)
-                    and (self.counters.samples - sampled_at) * SEARCH_EXPANSIONS_PER_SAMPLE
-                    >= search_work
-                )
-                if self.goal_ids and due:
-                    searched_at = len(self.states)
-                    sampled_at = self.counters.samples
-                    before = self._expansions()
-                    found = self._search(best_cost, deadline)
-                    search_work = self._expansions() - before
-                    if found is not None and found[1] < best_cost:
-                        best_path, best_cost = found
-                        now = perf_counter() - t0
-                        if initial_time is None:
-                            initial_time = now
-                        trace.append(
-                            CostPoint(time=now, cost=best_cost, samples=self.counters.samples)
-                        )
-                        if budget.first:
-                            stopped_by = "first"
-                            break
-                        if budget.cost is not None and best_cost <= budget.cost:
-                            stopped_by = "cost"
-                            break
-                if observer is not None:
-                    observer(
-                        Progress(
-                            elapsed=perf_counter() - t0,
-                            samples=self.counters.samples,
-                            vertices=len(self.states),
-                            goals=len(self.goal_ids),
-                            best_cost=float(best_cost) if best_path is not None else None,
-                            solutions=len(trace),
-                        )
+                    rho_goal = self.goal_source.probability  # 0 once the source has all its goals
+                    goal_slots = int((rng.random(n) < rho_goal).sum()) if rho_goal > 0 else 0
+                    if not self.goal_ids and rho_goal > 0:
+                        goal_slots = max(goal_slots, 1)
+                    qs, tags = self.sampler.sample(rng, n - goal_slots)
+                    self.counters.time_sampling += perf_counter() - start
+                    self.counters.samples += n
+                    for _ in range(goal_slots):
+                        start = perf_counter()
+                        drawn = self.goal_source.draw(rng)
+                        self.counters.time_goals += perf_counter() - start
+                        if drawn is not None:
+                            self._add_goal(drawn)
+                    free = self._check_states(qs)
+                    if free.any():
+                        self._add_vertices(qs[free], tags[free])
+                    # Search when the roadmap has grown by a share of its size since the last
+                    # search (every batch while there is no solution): a count, so runs repeat.
+                    due = best_path is None or (
+                        len(self.states) - searched_at >= SEARCH_GROWTH * len(self.states)
+                        and (self.counters.samples - sampled_at) * SEARCH_EXPANSIONS_PER_SAMPLE
+                        >= search_work
                     )
+                    if self.goal_ids and due:
+                        searched_at = len(self.states)
+                        sampled_at = self.counters.samples
+                        before = self._expansions()
+                        found = self._search(best_cost, deadline)
+                        search_work = self._expansions() - before
+                        if found is not None and found[1] < best_cost:
+                            best_path, best_cost = found
+                            now = perf_counter() - t0
+                            if initial_time is None:
+                                initial_time = now
+                            trace.append(
+                                CostPoint(time=now, cost=best_cost, samples=self.counters.samples)
+                            )
+                            if budget.first:
+                                stopped_by = "first"
+                                break
+                            if budget.cost is not None and best_cost <= budget.cost:
+                                stopped_by = "cost"
+                                break
+                    if observer is not None:
+                        observer(
+                            Progress(
+                                elapsed=perf_counter() - t0,
+                                samples=self.counters.samples,
+                                vertices=len(self.states),
+                                goals=len(self.goal_ids),
+                                best_cost=float(best_cost) if best_path is not None else None,
+                                solutions=len(trace),
+                            )
+                        )
+                if stop:  # a signal after the last check: still an interruption
+                    stopped_by = "interrupt"
         except KeyboardInterrupt:
             stopped_by = "interrupt"
         c = self.counters

@@ -44,11 +44,8 @@ from __future__ import annotations
 import atexit
 import math
 import os
-import signal
 import sys
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager, suppress
+from contextlib import suppress
 from functools import cache
 from itertools import pairwise
 from time import perf_counter
@@ -62,6 +59,7 @@ from hsplan.errors import ConfigError
 from hsplan.planning import edges
 from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.goals import goal_set
+from hsplan.planning.interrupt import StopRequest, stop_on_signals
 from hsplan.planning.lazyprm import VERIFY_FACTOR, warm_up
 from hsplan.planning.result import (
     Budget,
@@ -165,14 +163,17 @@ class OMPLParams(PlannerParams):
     """Parameters every OMPL peer takes."""
 
     resolution: float = Field(
-        default=0.01, gt=0, description="Edge collision-check step in metric units (~[m])."
+        default=0.01,
+        ge=1e-4,
+        le=1.0,
+        description="Edge collision-check step in metric units (~[m]).",
     )
     goals: Literal["single", "multi"] = Field(
         default="single",
         description="The problem's goal configuration, or a GoalStates region of max_goals.",
     )
     max_goals: int = Field(
-        default=10, ge=1, description="multi: goal configurations drawn before planning."
+        default=10, ge=1, le=10_000, description="multi: goal configurations drawn before planning."
     )
 
 
@@ -180,6 +181,7 @@ class RangeParams(OMPLParams):
     range: float | None = Field(
         default=None,
         gt=0,
+        le=1e4,
         description="Longest motion added at once, metric units; null: OMPL's default.",
     )
 
@@ -189,7 +191,7 @@ class RRTstarParams(RangeParams):
         default=None, ge=0, le=1, description="Share of samples at the goal; null: OMPL's."
     )
     rewire_factor: float | None = Field(
-        default=None, gt=0, description="Multiplies the rewiring radius / k; null: OMPL's."
+        default=None, gt=0, le=1e3, description="Multiplies the rewiring radius / k; null: OMPL's."
     )
     k_nearest: bool | None = Field(
         default=None, description="Rewire to the k nearest (true) or a radius; null: OMPL's."
@@ -198,10 +200,13 @@ class RRTstarParams(RangeParams):
 
 class BITstarParams(OMPLParams):
     samples_per_batch: int | None = Field(
-        default=None, gt=0, description="Samples per batch; null: OMPL's (100)."
+        default=None, gt=0, le=1_000_000, description="Samples per batch; null: OMPL's (100)."
     )
     rewire_factor: float | None = Field(
-        default=None, gt=0, description="Multiplies the connection radius / k; null: OMPL's."
+        default=None,
+        gt=0,
+        le=1e3,
+        description="Multiplies the connection radius / k; null: OMPL's.",
     )
     k_nearest: bool | None = Field(
         default=None, description="k-nearest (true) or radius connections; null: OMPL's."
@@ -212,7 +217,8 @@ class BITstarParams(OMPLParams):
 class PRMstarParams(OMPLParams):
     slice: float = Field(
         default=0.05,
-        gt=0,
+        ge=0.001,
+        le=10.0,
         description="[s] per solve call: PRM* is polled between calls (times known to this).",
     )
 
@@ -228,10 +234,10 @@ class PRMstarParams(OMPLParams):
 
 class FMTParams(OMPLParams):
     num_samples: int | None = Field(
-        default=None, gt=0, description="Samples of the batch; null: OMPL's (1000)."
+        default=None, gt=0, le=10_000_000, description="Samples of the batch; null: OMPL's (1000)."
     )
     radius_multiplier: float | None = Field(
-        default=None, gt=0, description="Multiplies the connection radius; null: OMPL's."
+        default=None, gt=0, le=1e3, description="Multiplies the connection radius; null: OMPL's."
     )
     nearest_k: bool | None = Field(
         default=None, description="k-nearest (true) or radius connections; null: OMPL's."
@@ -295,7 +301,7 @@ class _OMPLRun:
         self.trace: list[CostPoint] = []
         self.best = math.inf
         self.stopped_by: StopReason = "time"
-        self.interrupted = False
+        self.stop = StopRequest()  #: set by Ctrl-C / SIGTERM while OMPL runs
         self.observed = self.started
         # Seeds: OMPL's generator (it refuses 0) and hsplan's (goal draws).
         ou.RNG.setSeed(seed % (2**32 - 1) + 1)
@@ -397,7 +403,7 @@ class _OMPLRun:
     def _should_stop(self) -> bool:
         """The termination condition, polled by OMPL at every iteration."""
         now = perf_counter()
-        if self.interrupted:
+        if self.stop.requested:
             self.stopped_by = "interrupt"
             return True
         if self.planner.polls_best:
@@ -451,8 +457,8 @@ class _OMPLRun:
         assert isinstance(self.params, PRMstarParams)
         while True:
             now = perf_counter()
-            if self._over(now) or self.interrupted:
-                if self.interrupted:
+            if self._over(now) or self.stop.requested:
+                if self.stop.requested:
                     self.stopped_by = "interrupt"
                 return
             span = min(self.params.slice, self.deadline - now)
@@ -465,7 +471,7 @@ class _OMPLRun:
                 self._observe(perf_counter())
 
     def result(self) -> PlanResult:
-        with _interrupt_flag(self):
+        with stop_on_signals() as self.stop:
             self._solve()
         end = perf_counter()
         path = None
@@ -533,24 +539,6 @@ def _motion_validator(ob: Any) -> type:
             return self.run.check_motion(self.run.q_of(s1), self.run.q_of(s2))
 
     return MotionValidator
-
-
-@contextmanager
-def _interrupt_flag(run: _OMPLRun) -> Iterator[None]:
-    """Ctrl-C sets a flag the termination condition reads, instead of raising inside OMPL's
-    C++ loop (only in the main thread, where signal handlers live)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum: int, frame: object) -> None:
-        run.interrupted = True
-
-    previous = signal.signal(signal.SIGINT, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 _RANGE = (("range", "setRange"),)

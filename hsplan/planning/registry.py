@@ -11,11 +11,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import ValidationError
 
 from hsplan.config.data import find_config
-from hsplan.config.loading import load_yaml_mapping
+from hsplan.config.loading import load_yaml_mapping, parse_yaml
 from hsplan.errors import ConfigError, UnknownNameError
 from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.coupled import CoupledPlanner
@@ -59,10 +58,7 @@ def parse_overrides(items: list[str]) -> dict[str, object]:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             raise ConfigError(f"--set expects KEY=VALUE, got '{item}'")
-        try:
-            out[key.strip()] = yaml.safe_load(value)
-        except yaml.YAMLError:
-            raise ConfigError(f"--set {key}: cannot parse value '{value}'") from None
+        out[key.strip()], _ = parse_yaml(value, f"--set {key.strip()}", lines=False)
     return out
 
 

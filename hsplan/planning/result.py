@@ -13,6 +13,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
+from hsplan.limits import MAX_SAMPLES, MAX_TIME
+
 
 class PlanStatus(StrEnum):
     """Outcome of a planning run."""
@@ -22,26 +24,35 @@ class PlanStatus(StrEnum):
     INVALID_START = "INVALID_START"  #: the start configuration collides or is out of bounds
     GOAL_UNREACHABLE = "GOAL_UNREACHABLE"  #: no goal configuration reaches the target pose
     INVALID_INPUT = "INVALID_INPUT"  #: a scene, robot or planner file is invalid
+    #: the planner returned a path that failed the final re-check (a planner bug): not given out
+    INVALID_PATH = "INVALID_PATH"
+    #: Ctrl-C or SIGTERM stopped planning; the path, if any, is the best one found (re-checked)
+    INTERRUPTED = "INTERRUPTED"
 
     @property
     def exit_code(self) -> int:
-        """The CLI's exit code: 0 path found, 1 no path within the budget, 2 bad input."""
+        """The CLI's exit code: 0 path found, 1 no (valid) path within the budget, 2 bad input
+        or a problem that cannot be planned, 130 interrupted (128 + SIGINT, as shells do)."""
         if self is PlanStatus.SUCCESS:
             return 0
-        return 1 if self is PlanStatus.TIMED_OUT else 2
+        if self is PlanStatus.INTERRUPTED:
+            return 130
+        return 1 if self in (PlanStatus.TIMED_OUT, PlanStatus.INVALID_PATH) else 2
 
 
 class Budget(BaseModel):
     """When to stop: wall-clock seconds and/or a cap on drawn samples (whichever comes first),
     or earlier at the first solution (``first``) or once a path costs at most ``cost``."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    time: float | None = Field(default=None, gt=0, description="Wall-clock limit [s].")
-    max_samples: int | None = Field(default=None, gt=0, description="Cap on samples drawn.")
+    time: float | None = Field(default=None, gt=0, le=MAX_TIME, description="Wall-clock limit [s].")
+    max_samples: int | None = Field(
+        default=None, gt=0, le=MAX_SAMPLES, description="Cap on samples drawn."
+    )
     first: bool = Field(default=False, description="Stop at the first (re-checked) solution.")
     cost: float | None = Field(
-        default=None, gt=0, description="Stop once the best path costs at most this."
+        default=None, gt=0, le=1e9, description="Stop once the best path costs at most this."
     )
 
     def model_post_init(self, __context: object) -> None:
@@ -49,7 +60,13 @@ class Budget(BaseModel):
             raise ValueError("a budget needs a time limit, a sample cap, or both")
 
 
-class Counters(BaseModel):
+class Record(BaseModel):
+    """A part of the result file: its keys are exactly the fields (``hsplan schema result``)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+class Counters(Record):
     """Work done by a planner, and where its time went [s]."""
 
     samples: int = 0  #: samples drawn (valid or not)
@@ -95,7 +112,7 @@ class Counters(BaseModel):
         }
 
 
-class CostPoint(BaseModel):
+class CostPoint(Record):
     """One improvement of the best solution."""
 
     time: float  #: since the start of planning [s]
@@ -103,14 +120,14 @@ class CostPoint(BaseModel):
     samples: int  #: samples drawn when it was found
 
 
-class PlanPath(BaseModel):
+class PlanPath(Record):
     """Waypoints of a path; consecutive ones are joined by straight lines in C-space."""
 
     joint_names: list[str]
     waypoints: list[list[float]]
 
 
-class RegionStats(BaseModel):
+class RegionStats(Record):
     """How a region-guided planner (harmonious) saw the scene."""
 
     source: str  #: "computed", or the regions file used
@@ -127,7 +144,7 @@ class RegionStats(BaseModel):
 StopReason = Literal["time", "samples", "first", "cost", "interrupt"]
 
 
-class StageReport(BaseModel):
+class StageReport(Record):
     """One stage of a staged planner (decoupled): the base alone or the arm alone."""
 
     name: Literal["tuck", "base", "arm"]  #: arm to q_pre at the start base; base; arm to goal
@@ -155,7 +172,7 @@ class Progress:
     solutions: int  #: improvements found so far
 
 
-class PlanResult(BaseModel):
+class PlanResult(Record):
     """Everything ``hsplan plan`` writes."""
 
     scene: str

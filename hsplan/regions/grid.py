@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hsplan.limits import check_grid
+
 
 @dataclass(frozen=True)
 class BaseGrid:
@@ -30,6 +32,11 @@ class BaseGrid:
         nx = max(1, int(np.ceil((x[1] - x[0]) / resolution - 1e-9)))
         ny = max(1, int(np.ceil((y[1] - y[0]) / resolution - 1e-9)))
         nt = max(1, round(2 * np.pi / theta_resolution))
+        check_grid(
+            (nx, ny, nt),
+            "base grid over the workspace",
+            "use a coarser region_resolution / region_theta_resolution or a smaller workspace",
+        )
         return cls(float(x[0]), float(y[0]), float(resolution), nx, ny, nt)
 
     @property

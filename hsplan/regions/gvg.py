@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from hsplan.limits import check_grid
 from hsplan.world.shapes import Shape
 
 #: Slack [fraction of a cell] by which cell squares are shrunk in the overlap tests, so that an
@@ -131,6 +132,11 @@ def occupancy_grid(
         raise ValueError(f"z_range lower bound {z_lo} is above {z_hi}")
     nx = max(1, math.ceil((x_hi - x_lo) / resolution - 1e-9))
     ny = max(1, math.ceil((y_hi - y_lo) / resolution - 1e-9))
+    check_grid(
+        (nx, ny),
+        "floor grid of the narrow-passage analysis",
+        "use a coarser region_floor_resolution or a smaller workspace",
+    )
     grid = FloorGrid(np.zeros((nx, ny), dtype=bool), float(x_lo), float(y_lo), float(resolution))
     for shape in shapes:
         _rasterise(grid, shape, float(z_lo), float(z_hi))

@@ -38,7 +38,7 @@ REGIONS_FORMAT = 1
 class RegionParams(BaseModel):
     """Grid and analysis settings (the paper's 0.1 m and 30 degree cells by default)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     resolution: float = Field(default=0.1, gt=0, description="Base grid cell in x and y [m].")
     theta_resolution: float = Field(
@@ -222,7 +222,9 @@ def compute_regions(
     )
 
 
-def save_regions(regions: ManipulationRegions, path: str | Path) -> Path:
+def save_regions(
+    regions: ManipulationRegions, path: str | Path, *, create_parent: bool = False
+) -> Path:
     """Write the regions (atomically) as a compressed .npz with a JSON header."""
     g = regions.grid
     meta = {
@@ -250,7 +252,7 @@ def save_regions(regions: ManipulationRegions, path: str | Path) -> Path:
         gvg_edge_lengths=lengths,
         gvg_edges=edges,
     )
-    return write_atomic(path, buffer.getvalue())
+    return write_atomic(path, buffer.getvalue(), create_parent=create_parent)
 
 
 def load_regions(path: str | Path) -> ManipulationRegions:

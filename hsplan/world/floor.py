@@ -31,6 +31,7 @@ import numpy as np
 from numba import njit
 from scipy import ndimage
 
+from hsplan.limits import MAX_GRID_CELLS
 from hsplan.world.shapes import Shape
 
 #: Obstacles are shrunk by this much [m] before a cell counts as inside them.
@@ -71,6 +72,10 @@ class SolidFloor:
         corners = np.concatenate([s.footprint for s in solid])
         x0, y0 = corners.min(axis=0) - pad
         nx, ny = (np.ceil((corners.max(axis=0) + pad - (x0, y0)) / resolution)).astype(int)
+        if int(nx) * int(ny) > MAX_GRID_CELLS:
+            # Obstacles spread over kilometres: the filter is an accelerator, so go without.
+            empty = np.full((1, 1), np.inf)
+            return cls(0.0, 0.0, resolution, empty, -empty, points, empty)
         lo = np.full((nx, ny), np.inf)
         hi = np.full((nx, ny), -np.inf)
         for shape in solid:

@@ -65,20 +65,31 @@ def build_shape(
     path = Path(obstacle.file)
     if not path.is_absolute() and scene_dir is not None:
         path = scene_dir / path
+    where = f"obstacle '{obstacle.name}': field 'file': mesh file {path}"
     if not path.is_file():
-        raise ConfigError(
-            f"obstacle '{obstacle.name}': field 'file': mesh file {path} not found", source=source
-        )
+        problem = "is a folder" if path.is_dir() else "not found"
+        raise ConfigError(f"{where} {problem}", source=source)
     try:
         loader = coal.MeshLoader()
         geometry = loader.load(str(path), np.asarray(obstacle.scale, dtype=float))
     except Exception as exc:  # coal raises several C++ exception types
         raise ConfigError(
-            f"obstacle '{obstacle.name}': cannot load mesh {path}: {exc}", source=source
+            f"{where} cannot be loaded: {_loader_message(exc)}", source=source
         ) from None
+    if not getattr(geometry, "num_tris", 0):
+        raise ConfigError(f"{where} has no triangles", source=source)
     geometry.computeLocalAABB()
     lo, hi = np.asarray(geometry.aabb_local.min_), np.asarray(geometry.aabb_local.max_)
     return Shape(obstacle.name, geometry, pose, "box", 0.5 * (hi - lo), 0.5 * (hi + lo))
+
+
+def _loader_message(exc: Exception) -> str:
+    """coal's loader error in one line: its 'message:' part without the C++ location."""
+    text = str(exc)
+    if "message:" in text:
+        text = text.split("message:", 1)[1]
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip() and not ln.startswith("Hint")]
+    return "; ".join(lines) or type(exc).__name__
 
 
 class ShapeField:

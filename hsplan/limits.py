@@ -1,0 +1,46 @@
+"""The limits hsplan puts on its input: beyond them a number is a typo, not a plan.
+
+One place for every bound that keeps memory and time finite, used by the config models, the
+planner parameters and the CLI's option ranges (which ``--help`` shows).
+"""
+
+from __future__ import annotations
+
+#: Largest magnitude of any coordinate or length [m] and of any angle [rad] in a file: a scene
+#: is at most a large building, and larger numbers (1e300) overflow grids and bounds.
+MAX_MAGNITUDE = 1.0e4
+#: Longest planning budget [s] (a week).
+MAX_TIME = 604_800.0
+#: Largest sample cap of a run.
+MAX_SAMPLES = 1_000_000_000
+#: Largest seed (numpy's generators take any non-negative integer; results store it as JSON).
+MAX_SEED = 2**63 - 1
+#: Most trials of a bench entry, and most local bench workers.
+MAX_TRIALS = 100_000
+MAX_WORKERS = 1024
+#: Largest scene, robot, planner or bench file read [bytes].
+MAX_FILE_BYTES = 10 * 2**20
+#: Deepest nesting of lists and mappings in a YAML file, and most nodes after expanding its
+#: aliases (a file of a few kB can otherwise expand to billions: "billion laughs").
+MAX_YAML_DEPTH = 64
+MAX_YAML_NODES = 1_000_000
+#: Most obstacles in a scene (a house has a few hundred).
+MAX_OBSTACLES = 10_000
+#: Most cells of any grid built over the workspace (regions, floor, GVG).
+MAX_GRID_CELLS = 50_000_000
+
+
+def check_grid(shape: tuple[int, ...], what: str, hint: str) -> None:
+    """Refuse a grid of more than MAX_GRID_CELLS cells with a :class:`ProblemError` naming
+    it and what to change (``hint``), before anything is allocated."""
+    from hsplan.errors import ProblemError
+
+    cells = 1
+    for n in shape:
+        cells *= int(n)
+    if cells > MAX_GRID_CELLS:
+        dims = " x ".join(str(int(n)) for n in shape)
+        raise ProblemError(
+            f"the {what} would have {dims} = {cells:.3g} cells, more than the limit of "
+            f"{MAX_GRID_CELLS:.0e}; {hint}"
+        )

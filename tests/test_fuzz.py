@@ -1,0 +1,291 @@
+"""Fuzzing the inputs (hypothesis): mutated scene and robot documents, damaged YAML text and
+command lines, run in-process through the CLI's own entry point.
+
+Every input must end with exit code 0, 1 or 2, never a traceback, and an error must name the
+file or the option at fault. The runs are derandomised (the ``ci`` profile in conftest.py), so
+CI sees the same inputs every time; ``HYPOTHESIS_PROFILE=explore`` draws new ones. The number of
+inputs tried is counted and checked (and printed with ``-s``) by the last test.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+from collections import Counter
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner, Result
+
+from hsplan.cli import app
+
+from .conftest import ROOT, SCENES
+
+runner = CliRunner()
+TRIED: Counter[str] = Counter()
+#: Inputs per run (the bar: at least 1,000 scene and robot documents in all), times
+#: ``$HSPLAN_FUZZ_SCALE`` (default 1) for longer hunts.
+SCALE = float(os.environ.get("HSPLAN_FUZZ_SCALE", "1"))
+SCENE_DOCS = round(420 * SCALE)
+ROBOT_DOCS = round(340 * SCALE)
+TEXT_DOCS = round(260 * SCALE)
+COMMAND_LINES = round(120 * SCALE)
+#: Base scenes: small rooms (the house takes longer to load when a mutant stays valid).
+BASES = ["p1_table", "p3_shelf", "p5_bad_posture", "p6_narrow_passage"]
+ROBOT = ROOT / "configs" / "robots" / "pr2_right_arm.yaml"
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """A scratch folder, also the working directory (default outputs land in it)."""
+    folder = tmp_path_factory.mktemp("fuzz")
+    before = Path.cwd()
+    os.chdir(folder)
+    try:
+        yield folder
+    finally:
+        os.chdir(before)
+
+
+@pytest.fixture(scope="module")
+def scenes(workdir: Path) -> list[dict[str, Any]]:
+    """The base scenes with their goal configuration written out (so that a mutant that stays
+    valid is checked in a fraction of a second instead of solving IK again)."""
+    shown = runner.invoke(app, ["validate", "--json", *BASES])
+    assert shown.exit_code == 0, shown.stderr
+    docs = []
+    for name, record in zip(BASES, json.loads(shown.stdout), strict=True):
+        doc = yaml.safe_load((SCENES / f"{name}.yaml").read_text())
+        doc["goal"]["configuration"] = record["goal"]
+        docs.append(doc)
+    return docs
+
+
+@pytest.fixture(scope="module")
+def robot_doc() -> dict[str, Any]:
+    return yaml.safe_load(ROBOT.read_text())
+
+
+# -- mutations ------------------------------------------------------------------------------
+
+ODD_TEXT = st.sampled_from(
+    ["", " ", "pr3", "nope", "box ", "BOX", "\u202eevil", "💥", "名前", "../../x", "a/b", "\x00",
+     "\t", "~", "null", "1e400", "nan", "-inf", "0x10", "ompl:", "-" * 300]
+)  # fmt: skip
+NUMBERS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0, -0.0, 1e-320, 1e308, -1e308, 1e4, 1e4 + 1, -1, 2**63, 10**30]),
+    st.integers(-(10**20), 10**20),
+)
+VALUES = st.one_of(
+    st.none(),
+    st.booleans(),
+    NUMBERS,
+    ODD_TEXT,
+    st.text(max_size=12),
+    st.lists(NUMBERS, max_size=4),
+    st.lists(st.text(max_size=4), max_size=3),
+    st.dictionaries(st.text(max_size=6), NUMBERS, max_size=2),
+)
+
+
+#: Text YAML gives meaning to, spliced into a document.
+YAML_TOKENS = ["&a ", "*a", "*b", "!!python/object:os.system ", "!!binary ", "[", "{", "]", "}",
+               ": ", "- ", "\t", "---\n", "<<: *a\n", "? ", "|", "%YAML 9.9\n"]  # fmt: skip
+
+
+def _paths(doc: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    """Every key path in a document (to dictionaries' values and lists' items)."""
+    out = [prefix] if prefix else []
+    if isinstance(doc, dict):
+        for key, value in doc.items():
+            out += _paths(value, (*prefix, key))
+    elif isinstance(doc, list):
+        for i, value in enumerate(doc):
+            out += _paths(value, (*prefix, i))
+    return out
+
+
+def _parent(doc: Any, path: tuple[Any, ...]) -> Any:
+    for key in path[:-1]:
+        doc = doc[key]
+    return doc
+
+
+@st.composite
+def mutants(draw: st.DrawFn, bases: list[dict[str, Any]]) -> dict[str, Any]:
+    """A base document with one to three mutations: a key deleted, a value replaced (wrong
+    type, non-finite or huge number, odd unicode, unknown name), a number scaled, a list item
+    duplicated (duplicate names), an unknown key added."""
+    doc = copy.deepcopy(draw(st.sampled_from(bases)))
+    for _ in range(draw(st.integers(1, 3))):
+        paths = _paths(doc)
+        if not paths:
+            break
+        path = draw(st.sampled_from(paths))
+        parent, key = _parent(doc, path), path[-1]
+        op = draw(st.sampled_from(["delete", "replace", "scale", "duplicate", "add"]))
+        if op == "delete":
+            del parent[key]
+        elif op == "replace":
+            parent[key] = draw(VALUES)
+        elif op == "scale" and isinstance(parent[key], int | float):
+            parent[key] = parent[key] * draw(st.sampled_from([-1, 0, 1e-9, 1e6, 1e20]))
+        elif op == "duplicate" and isinstance(parent, list):
+            parent.append(copy.deepcopy(parent[key]))
+        elif isinstance(parent, dict):
+            parent[draw(st.text(min_size=1, max_size=8))] = draw(VALUES)
+    return doc
+
+
+def _dump(doc: Any) -> str:
+    return yaml.safe_dump(doc, allow_unicode=True, sort_keys=False)
+
+
+def _check(result: Result, *names: str) -> None:
+    """Exit 0, 1 or 2; no traceback; an error names one of ``names``."""
+    shown = f"exit {result.exit_code}; stderr {result.stderr[-600:]!r}"
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        raise AssertionError(f"{type(result.exception).__name__} escaped: {shown}") from (
+            result.exception
+        )
+    assert result.exit_code in (0, 1, 2), shown
+    assert "Traceback" not in result.stdout + result.stderr, shown
+    if result.exit_code == 2:  # the message is on stderr, or in the records of --json
+        said = result.stderr + result.stdout
+        assert any(name in said for name in names), f"names none of {names}: {shown}"
+
+
+# -- documents -----------------------------------------------------------------------------
+
+
+@settings(max_examples=SCENE_DOCS)
+@given(data=st.data())
+def test_mutated_scene_documents(
+    data: st.DataObject, workdir: Path, scenes: list[dict[str, Any]]
+) -> None:
+    doc = data.draw(mutants(scenes))
+    path = workdir / "scene.yaml"
+    path.write_text(_dump(doc), encoding="utf-8")
+    TRIED["scene documents"] += 1
+    _check(runner.invoke(app, ["validate", str(path)]), str(path))
+
+
+@settings(max_examples=ROBOT_DOCS)
+@given(data=st.data())
+def test_mutated_robot_documents(
+    data: st.DataObject, workdir: Path, scenes: list[dict[str, Any]], robot_doc: dict[str, Any]
+) -> None:
+    robot = data.draw(mutants([robot_doc]))
+    robot_path = workdir / "robot.yaml"
+    robot_path.write_text(_dump(robot), encoding="utf-8")
+    scene = copy.deepcopy(data.draw(st.sampled_from(scenes)))
+    scene["robot"] = "robot.yaml"
+    scene_path = workdir / "robot_scene.yaml"
+    scene_path.write_text(_dump(scene), encoding="utf-8")
+    TRIED["robot documents"] += 1
+    _check(runner.invoke(app, ["validate", str(scene_path)]), str(scene_path), str(robot_path))
+
+
+@settings(max_examples=TEXT_DOCS)
+@given(data=st.data())
+def test_damaged_yaml_text(
+    data: st.DataObject, workdir: Path, scenes: list[dict[str, Any]]
+) -> None:
+    """The text itself broken: cut short, bytes spliced in (also invalid UTF-8), characters
+    YAML gives meaning to (anchors, aliases, tags, flow brackets) inserted."""
+    raw = _dump(data.draw(st.sampled_from(scenes))).encode()
+    for _ in range(data.draw(st.integers(1, 4))):
+        at = data.draw(st.integers(0, len(raw)))
+        op = data.draw(st.sampled_from(["cut", "bytes", "syntax"]))
+        if op == "cut":
+            raw = raw[:at]
+        elif op == "bytes":
+            raw = raw[:at] + data.draw(st.binary(min_size=1, max_size=8)) + raw[at:]
+        else:
+            token = data.draw(st.sampled_from(YAML_TOKENS))
+            raw = raw[:at] + token.encode() + raw[at:]
+    path = workdir / "damaged.yaml"
+    path.write_bytes(raw)
+    TRIED["damaged texts"] += 1
+    _check(runner.invoke(app, ["validate", str(path)]), str(path))
+
+
+# -- command lines ---------------------------------------------------------------------------
+
+OPTION_VALUES = st.one_of(NUMBERS.map(str), ODD_TEXT, st.text(max_size=10))
+
+
+@st.composite
+def command_lines(draw: st.DrawFn, workdir: Path) -> list[str]:
+    """``plan``, ``validate``, ``regions``, ``schema``, ``report`` and ``planners`` with odd
+    arguments. A plan always has a small sample cap first (the fuzzed options come after it and
+    take precedence only with small or invalid values), so a valid command line stays quick."""
+    out_choices = [str(workdir / "r.json"), "/", str(workdir), str(workdir / "no" / "r.json"), ""]
+    command = draw(st.sampled_from(["plan", "validate", "regions", "schema", "report", "planners"]))
+    scene = draw(st.one_of(st.sampled_from(["p1_table", "nope", str(workdir)]), ODD_TEXT))
+    if command == "schema":
+        return ["schema", draw(st.one_of(st.sampled_from(["scene", "result", "x"]), ODD_TEXT))]
+    if command == "report":
+        return ["report", draw(st.sampled_from([str(workdir), str(workdir / "none"), "/"]))]
+    if command == "planners":
+        return [
+            "planners",
+            *draw(st.lists(st.sampled_from(["--json", "--bogus", "x"]), max_size=2)),
+        ]
+    options: dict[str, st.SearchStrategy[str]] = {
+        "--seed": st.one_of(OPTION_VALUES, st.integers(-5, 2**64).map(str)),
+        "--out": st.sampled_from(out_choices),
+        "--json": st.just(""),
+    }
+    if command == "plan":
+        options |= {
+            "--time": st.one_of(OPTION_VALUES, st.sampled_from(["0.05", "0.001", "0"])),
+            "--max-samples": st.one_of(
+                ODD_TEXT, st.integers(-3, 200).map(str), st.just(str(2**40))
+            ),
+            "--cost": OPTION_VALUES,
+            "--planner": st.one_of(
+                st.sampled_from(["coupled", "harmonious", "decoupled", "ompl:RRTConnect", "x"]),
+                ODD_TEXT,
+            ),
+            "--set": st.one_of(
+                st.sampled_from(["resolution", "batch", "goals", "rho_goal", "k_rrg", "bogus"]),
+                ODD_TEXT,
+            ).flatmap(lambda key: OPTION_VALUES.map(lambda value: f"{key}={value}")),
+            "--plot": st.sampled_from(out_choices),
+            "--first": st.just(""),
+        }
+    args = [command, scene]
+    if command == "plan":
+        args += ["--max-samples", "30", "--quiet"]
+    for option in draw(st.lists(st.sampled_from(sorted(options)), max_size=4)):
+        value = draw(options[option])
+        args += [option] if option in ("--json", "--first") else [option, value]
+    return args
+
+
+@settings(max_examples=COMMAND_LINES)
+@given(data=st.data())
+def test_command_lines(data: st.DataObject, workdir: Path) -> None:
+    args = data.draw(command_lines(workdir))
+    TRIED["command lines"] += 1
+    result = runner.invoke(app, args)
+    options = [a for a in args if a.startswith("-")]
+    arguments = ("SCENE", "SCENES", "TARGET", "DIR", "KIND", "Usage:", "No such command")
+    _check(result, *options, *args[1:], *arguments)
+
+
+def test_enough_inputs_were_tried() -> None:
+    """The bar: at least 1,000 scene and robot documents per run (run with the tests above)."""
+    if not TRIED:
+        pytest.skip("run with the fuzz tests above")
+    documents = TRIED["scene documents"] + TRIED["robot documents"] + TRIED["damaged texts"]
+    print(f"fuzz: {dict(TRIED)}; {documents} documents in all")
+    assert documents >= 1000 * min(SCALE, 1.0), dict(TRIED)
