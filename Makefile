@@ -20,6 +20,7 @@ demo: $(STAMP)
 	@echo "==> the bundled scenes: robot, start and goal of each"
 	@$(BIN)/hsplan validate scenes/*.yaml
 	@echo "==> problem 1 with the harmonious planner (10 s)"
+	@mkdir -p results
 	@$(BIN)/hsplan plan p1_table --planner harmonious --time 10 --out $(DEMO).json --plot $(DEMO).png
 	@echo "==> demo done: result $(DEMO).json, picture $(DEMO).png"
 
