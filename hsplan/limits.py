@@ -24,8 +24,10 @@ MAX_FILE_BYTES = 10 * 2**20
 #: aliases (a file of a few kB can otherwise expand to billions: "billion laughs").
 MAX_YAML_DEPTH = 64
 MAX_YAML_NODES = 1_000_000
-#: Most obstacles in a scene (a house has a few hundred).
-MAX_OBSTACLES = 10_000
+#: Most obstacles in a scene (the bundled house has 54). Loading grows faster than linearly
+#: with them (1,000 small boxes: 3 s and 0.85 GB; 3,000: 28 s and 2.5 GB), so many more
+#: would exhaust a workstation.
+MAX_OBSTACLES = 2_000
 #: Most cells of any grid built over the workspace (regions, floor, GVG).
 MAX_GRID_CELLS = 50_000_000
 
