@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import sys
 
+from hsplan.errors import EXIT_INTERRUPTED
+
 
 def main() -> None:
     """Load the command line and run it."""
@@ -15,7 +17,7 @@ def main() -> None:
         from hsplan.cli import app
     except KeyboardInterrupt:
         sys.stderr.write("interrupted: stopped while starting up; nothing written\n")
-        raise SystemExit(130) from None
+        raise SystemExit(EXIT_INTERRUPTED) from None
     app()
 
 

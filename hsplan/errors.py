@@ -10,6 +10,13 @@ from __future__ import annotations
 from collections.abc import Iterable
 from pathlib import Path
 
+#: Exit codes of every command: success, no path within the budget, bad input (or a problem
+#: that cannot be planned), interrupted by Ctrl-C or SIGTERM (128 + SIGINT, as shells say).
+EXIT_OK = 0
+EXIT_NO_PATH = 1
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
 
 class HsplanError(Exception):
     """Base class of every error hsplan raises on bad input or an unplannable problem."""

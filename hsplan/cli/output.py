@@ -12,13 +12,9 @@ from typing import Any
 import typer
 from rich.console import Console
 
-from hsplan.errors import HsplanError
+from hsplan.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NO_PATH, EXIT_OK, HsplanError
 
-#: Exit codes of every command.
-EXIT_OK = 0
-EXIT_NO_PATH = 1
-EXIT_BAD_INPUT = 2
-EXIT_INTERRUPTED = 130  #: 128 + SIGINT, as shells report a Ctrl-C
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "EXIT_NO_PATH", "EXIT_OK"]
 
 
 def _console(stderr: bool) -> Console:
@@ -68,13 +64,11 @@ def interruptible(what: str) -> Iterator[None]:
     SIGTERM is made to act like Ctrl-C (KeyboardInterrupt) inside the block, so that planners
     stop the same way and files being written are removed, never left half-written.
     """
-    import signal
-    import threading
+    from hsplan.interrupt import sigterm_interrupts
 
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, signal.default_int_handler) if main else None
     try:
-        yield
+        with sigterm_interrupts():
+            yield
     except Exception as error:
         if not _caused_by_interrupt(error):
             raise
@@ -83,9 +77,6 @@ def interruptible(what: str) -> Iterator[None]:
     except KeyboardInterrupt:
         error_console().print(f"interrupted: {what}", markup=False)
         raise typer.Exit(EXIT_INTERRUPTED) from None
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
 
 
 def _caused_by_interrupt(error: BaseException) -> bool:

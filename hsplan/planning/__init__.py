@@ -6,6 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from hsplan.interrupt import stop_on_signals
 from hsplan.planning.lazyprm import VERIFY_FACTOR
 from hsplan.planning.registry import make_planner, planner_names
 from hsplan.planning.result import Budget, Observer, PlanResult, PlanStatus, Progress
@@ -29,7 +30,8 @@ def plan(
     resolution; otherwise the result is not a success.
     """
     instance = make_planner(planner, overrides)
-    result = instance.solve(problem, budget, seed, observer)
+    with stop_on_signals():  # one Ctrl-C stops every stage of the planner
+        result = instance.solve(problem, budget, seed, observer)
     if result.status is PlanStatus.SUCCESS and result.path is not None:
         path = np.asarray(result.path.waypoints)
         resolution = float(getattr(instance.params, "resolution", 0.01)) / VERIFY_FACTOR

@@ -36,7 +36,10 @@ class EngineParams(PlannerParams):
         description="Edge collision-check step in metric units (~[m]).",
     )
     batch: int = Field(
-        default=32, gt=0, le=100_000, description="Samples drawn and checked per batch."
+        default=32,
+        gt=0,
+        le=4096,
+        description="Samples drawn and checked per batch (Ctrl-C is read between batches).",
     )
     max_edge: float | None = Field(
         default=None,

@@ -396,7 +396,8 @@ def _opening_stage(
     if blocked:
         return None, f"stage '{name}' failed: its goal, {target_text}, collides ({blocked})"
     leg = run.stage(name, 0, here, target, end)
-    if leg.outcome.path is None:
+    if leg.outcome.path is None or leg.report.stopped_by == "interrupt":
+        # Interrupted with a path for this stage: the later stages are not started.
         return None, _failed(leg, f"stage '{name}' ({what})")
     return leg.outcome.path, ""
 
@@ -430,7 +431,10 @@ def _share_text(run: _StagedRun, fraction: float) -> str:
 def _failed(leg: _Leg, what: str) -> str:
     report = leg.report
     if report.stopped_by == "interrupt":
-        return f"{what} was interrupted before it found a path"
+        done = (
+            "before the later stages" if leg.outcome.path is not None else "before it found a path"
+        )
+        return f"{what} was interrupted {done}"
     spent = f"{report.time:.3g} s, {report.samples} samples"
     return f"{what} failed: no path within its share of the budget ({spent})"
 

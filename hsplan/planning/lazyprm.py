@@ -24,10 +24,10 @@ from typing import Protocol
 
 import numpy as np
 
+from hsplan.interrupt import stop_on_signals
 from hsplan.planning import edges, graph, lpastar, nn
 from hsplan.planning.arrays import GrowingArray
 from hsplan.planning.graph import Components, Roadmap
-from hsplan.planning.interrupt import stop_on_signals
 from hsplan.planning.lpastar import IncrementalSearch
 from hsplan.planning.parts import Connector, GoalSource, Sampler
 from hsplan.planning.result import Budget, CostPoint, Counters, Observer, Progress, StopReason
@@ -312,7 +312,7 @@ class LazyPRMStar:
         the planner's clock started: the deadline and every reported time count from it, so
         that a planner's own preparation (region identification) is inside the budget.
         ``observer`` gets a :class:`Progress` after every batch. Ctrl-C (or SIGTERM, see
-        :mod:`hsplan.planning.interrupt`) ends planning after the current batch with the best
+        :mod:`hsplan.interrupt`) ends planning after the current batch with the best
         path found so far (``stopped_by = "interrupt"``), as does a KeyboardInterrupt raised
         by the observer.
         ``first_by = (time, samples)`` gives up early (``stopped_by = "time"``) when no path

@@ -56,10 +56,10 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from hsplan.errors import ConfigError
+from hsplan.interrupt import StopRequest, stop_on_signals
 from hsplan.planning import edges
 from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.goals import goal_set
-from hsplan.planning.interrupt import StopRequest, stop_on_signals
 from hsplan.planning.lazyprm import VERIFY_FACTOR, warm_up
 from hsplan.planning.result import (
     Budget,

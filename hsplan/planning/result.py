@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
+from hsplan.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NO_PATH, EXIT_OK
 from hsplan.limits import MAX_SAMPLES, MAX_TIME
 
 
@@ -34,10 +35,11 @@ class PlanStatus(StrEnum):
         """The CLI's exit code: 0 path found, 1 no (valid) path within the budget, 2 bad input
         or a problem that cannot be planned, 130 interrupted (128 + SIGINT, as shells do)."""
         if self is PlanStatus.SUCCESS:
-            return 0
+            return EXIT_OK
         if self is PlanStatus.INTERRUPTED:
-            return 130
-        return 1 if self in (PlanStatus.TIMED_OUT, PlanStatus.INVALID_PATH) else 2
+            return EXIT_INTERRUPTED
+        no_path = self in (PlanStatus.TIMED_OUT, PlanStatus.INVALID_PATH)
+        return EXIT_NO_PATH if no_path else EXIT_BAD_INPUT
 
 
 class Budget(BaseModel):
