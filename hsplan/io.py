@@ -15,8 +15,11 @@ def output_problem(path: str | Path, *, create_parent: bool = False) -> str | No
     path = Path(path)
     if path.name in ("", ".", ".."):
         return "is a folder, not a file name"
+    path = _target(path)
     if path.is_dir():
         return "is a folder"
+    if path.exists() and not path.is_file():
+        return "is not a regular file (a device, pipe or socket); hsplan writes files"
     parent = path.parent
     while create_parent and not parent.exists() and parent != parent.parent:
         parent = parent.parent
@@ -33,8 +36,27 @@ def check_output(path: str | Path, option: str, *, create_parent: bool = False) 
     """Raise :class:`HsplanError` naming ``option`` if ``path`` cannot be written; called
     before work starts, so that a bad ``--out`` does not cost a planning run."""
     problem = output_problem(path, create_parent=create_parent)
+    if problem is None and Path(path).parent.is_dir():
+        problem = _probe(_target(Path(path)).parent)
     if problem is not None:
         raise HsplanError(f"option '{option}': cannot write {path}: {problem}")
+
+
+def _probe(folder: Path) -> str | None:
+    """Create and remove a temporary file in ``folder``: what permissions cannot tell (a
+    read-only file system, /proc)."""
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".hsplan-probe-", suffix=".tmp")
+    except OSError as exc:
+        return f"cannot create a file in {folder} ({exc.strerror or exc})"
+    os.close(fd)
+    Path(tmp).unlink(missing_ok=True)
+    return None
+
+
+def _target(path: Path) -> Path:
+    """The file a write to ``path`` lands in: a symbolic link's target (so the link stays)."""
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
 
 
 def write_atomic(path: str | Path, data: bytes | str, *, create_parent: bool = False) -> Path:
@@ -44,10 +66,11 @@ def write_atomic(path: str | Path, data: bytes | str, *, create_parent: bool = F
     on any failure or interruption the temporary file is removed. ``create_parent`` makes a
     missing parent folder; otherwise a missing parent is an error.
     """
-    path = Path(path)
+    shown = path
+    path = _target(Path(path))
     problem = output_problem(path, create_parent=create_parent)
     if problem is not None:
-        raise HsplanError(f"cannot write {path}: {problem}")
+        raise HsplanError(f"cannot write {shown}: {problem}")
     try:
         if create_parent:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -71,11 +94,25 @@ def write_atomic(path: str | Path, data: bytes | str, *, create_parent: bool = F
     return path
 
 
+def _umask() -> int:
+    umask = os.umask(0o022)  # reading the umask means setting it; done once, at import
+    os.umask(umask)
+    return umask
+
+
+_UMASK = _umask()
+
+
 def _mode_of(path: Path) -> int:
     """The permissions of the file ``path`` replaces, or 0666 less the umask for a new one."""
     try:
         return path.stat().st_mode & 0o7777
     except OSError:
-        umask = os.umask(0o022)
-        os.umask(umask)
-        return 0o666 & ~umask
+        return 0o666 & ~_UMASK
+
+
+def not_a_file(path: Path) -> str:
+    """Why ``path``, which is not a regular file, cannot be read as one."""
+    if path.is_dir():
+        return "is a folder"
+    return "is not a regular file" if path.exists() else "not found"

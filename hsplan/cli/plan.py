@@ -147,6 +147,8 @@ def plan(
             report_error(error)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         with user_errors():
+            if out is None:
+                check_output(_default_out(problem.name, planner, seed), "--out", create_parent=True)
             title = f"{problem.name} / {planner}"
             live = live_planning(
                 title, budget.time, budget.max_samples, enabled=not (quiet or as_json)
@@ -168,11 +170,13 @@ def plan(
     raise typer.Exit(result.status.exit_code)
 
 
+def _default_out(scene_name: str, planner: str, seed: int) -> Path:
+    """``results/<scene>-<planner>-<seed>.json`` (``ompl:X`` written ``ompl-X``)."""
+    return Path("results") / f"{scene_name}-{planner.replace(':', '-')}-{seed}.json"
+
+
 def _emit(result: Any, out: Path | None, scene_name: str, as_json: bool) -> Path:
-    planner = result.planner.replace(":", "-")
-    target = (
-        out if out is not None else Path("results") / f"{scene_name}-{planner}-{result.seed}.json"
-    )
+    target = out if out is not None else _default_out(scene_name, result.planner, result.seed)
     text = result.model_dump_json(indent=2)
     write_atomic(target, text + "\n", create_parent=out is None)
     if as_json:

@@ -26,7 +26,7 @@ from hsplan.errors import (
     ConfigError,
 )
 from hsplan.io import check_output, write_atomic
-from hsplan.limits import MAX_SEED
+from hsplan.limits import MAX_REACH_SAMPLES, MAX_SEED
 from hsplan.problem import load_problem
 from hsplan.robot.model import RobotModel
 
@@ -49,7 +49,9 @@ def regions(
     ] = None,
     samples: Annotated[
         int | None,
-        typer.Option(min=1, max=100_000_000, help="'precompute': arm samples (default 400000)."),
+        typer.Option(
+            min=1, max=MAX_REACH_SAMPLES, help="'precompute': arm samples (default 400000)."
+        ),
     ] = None,
     rebuild: Annotated[bool, typer.Option(help="'precompute': rebuild even if cached.")] = False,
     out: Annotated[
@@ -116,6 +118,11 @@ def regions(
         scene_path = resolve_scene(target)
         default_out = out is None
         if out is not None:
+            if out.suffix == ".json":
+                raise ConfigError(
+                    f"option '--out': {out} is the regions grid (.npz); its JSON summary is "
+                    "written beside it with the suffix .json, so give the grid another suffix"
+                )
             check_output(out, "--out")
             check_output(out.with_suffix(".json"), "--out")
         if plot is not None:
