@@ -18,6 +18,8 @@ MAX_SEED = 2**63 - 1
 #: Most trials of a bench entry, and most local bench workers.
 MAX_TRIALS = 100_000
 MAX_WORKERS = 1024
+#: Most arm samples of a reachability map.
+MAX_REACH_SAMPLES = 100_000_000
 #: Largest scene, robot, planner or bench file read [bytes].
 MAX_FILE_BYTES = 10 * 2**20
 #: Deepest nesting of lists and mappings in a YAML file, and most nodes after expanding its

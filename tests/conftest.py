@@ -6,8 +6,10 @@ import json
 import os
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
+import typer.testing
 from hypothesis import HealthCheck, settings
 
 from hsplan.config.loading import load_robot_config
@@ -31,6 +33,21 @@ def p1_path() -> Path:
 # Reachability maps are cached across test sessions in the repo's pytest cache folder (a
 # fresh clone, like CI's, builds them once).
 os.environ.setdefault("HSPLAN_CACHE_DIR", str(ROOT / ".pytest_cache" / "hsplan"))
+
+
+# typer builds the click command from the functions' signatures at every CliRunner.invoke
+# (about 35 ms, evaluating every annotation); the app does not change, so build it once.
+_COMMANDS: dict[int, Any] = {}
+_build_command = typer.testing._get_command
+
+
+def _command_once(app: typer.Typer) -> Any:
+    if id(app) not in _COMMANDS:
+        _COMMANDS[id(app)] = _build_command(app)
+    return _COMMANDS[id(app)]
+
+
+typer.testing._get_command = _command_once  # type: ignore[assignment]
 
 
 # Fuzz tests (hypothesis) repeat exactly in CI: derandomised, no example database on disk.

@@ -32,9 +32,9 @@ TRIED: Counter[str] = Counter()
 #: Inputs per run (the bar: at least 1,000 scene and robot documents in all), times
 #: ``$HSPLAN_FUZZ_SCALE`` (default 1) for longer hunts.
 SCALE = float(os.environ.get("HSPLAN_FUZZ_SCALE", "1"))
-SCENE_DOCS = round(420 * SCALE)
-ROBOT_DOCS = round(340 * SCALE)
-TEXT_DOCS = round(260 * SCALE)
+SCENE_DOCS = round(560 * SCALE)
+ROBOT_DOCS = round(440 * SCALE)
+TEXT_DOCS = round(220 * SCALE)
 COMMAND_LINES = round(120 * SCALE)
 #: Base scenes: small rooms (the house takes longer to load when a mutant stays valid).
 BASES = ["p1_table", "p3_shelf", "p5_bad_posture", "p6_narrow_passage"]
@@ -95,6 +95,11 @@ VALUES = st.one_of(
 )
 
 
+#: Unquoted values YAML reads as something else than text, or cannot read at all.
+PLAIN_VALUES = ["2001-02-30", "2024-01-15", "!!int abc", "!!float x", "!!timestamp 2001-13-45",
+                "!!bool maybe", "9" * 5000, "no", "1.10", "~", "0x1F", "0o17", ".inf", "-.nan",
+                "*x", "!!python/name:os.system", "[*a]", "{a: 1, a: 2}", "!!binary x",
+                "'unclosed", "\"\\ud800\""]  # fmt: skip
 #: Text YAML gives meaning to, spliced into a document.
 YAML_TOKENS = ["&a ", "*a", "*b", "!!python/object:os.system ", "!!binary ", "[", "{", "]", "}",
                ": ", "- ", "\t", "---\n", "<<: *a\n", "? ", "|", "%YAML 9.9\n"]  # fmt: skip
@@ -185,7 +190,7 @@ def test_mutated_robot_documents(
     robot = data.draw(mutants([robot_doc]))
     robot_path = workdir / "robot.yaml"
     robot_path.write_text(_dump(robot), encoding="utf-8")
-    scene = copy.deepcopy(data.draw(st.sampled_from(scenes)))
+    scene = copy.deepcopy(scenes[0])  # problem 1, the fewest obstacles: quick to check
     scene["robot"] = "robot.yaml"
     scene_path = workdir / "robot_scene.yaml"
     scene_path.write_text(_dump(scene), encoding="utf-8")
@@ -203,8 +208,15 @@ def test_damaged_yaml_text(
     raw = _dump(data.draw(st.sampled_from(scenes))).encode()
     for _ in range(data.draw(st.integers(1, 4))):
         at = data.draw(st.integers(0, len(raw)))
-        op = data.draw(st.sampled_from(["cut", "bytes", "syntax"]))
-        if op == "cut":
+        op = data.draw(st.sampled_from(["cut", "bytes", "syntax", "value"]))
+        values = [i + 2 for i in range(len(raw)) if raw.startswith(b": ", i)]
+        if op == "value" and values:
+            # an unquoted value in place of one (to the end of its line)
+            start = data.draw(st.sampled_from(values))
+            end = raw.find(b"\n", start)
+            end = len(raw) if end < 0 else end
+            raw = raw[:start] + data.draw(st.sampled_from(PLAIN_VALUES)).encode() + raw[end:]
+        elif op == "cut":
             raw = raw[:at]
         elif op == "bytes":
             raw = raw[:at] + data.draw(st.binary(min_size=1, max_size=8)) + raw[at:]
@@ -283,9 +295,10 @@ def test_command_lines(data: st.DataObject, workdir: Path) -> None:
 
 
 def test_enough_inputs_were_tried() -> None:
-    """The bar: at least 1,000 scene and robot documents per run (run with the tests above)."""
+    """The bar: at least 1,000 mutated scene and robot documents per run (the damaged texts
+    and command lines come on top; run with the tests above)."""
     if not TRIED:
         pytest.skip("run with the fuzz tests above")
-    documents = TRIED["scene documents"] + TRIED["robot documents"] + TRIED["damaged texts"]
-    print(f"fuzz: {dict(TRIED)}; {documents} documents in all")
+    documents = TRIED["scene documents"] + TRIED["robot documents"]
+    print(f"fuzz: {dict(TRIED)}; {documents} mutated documents")
     assert documents >= 1000 * min(SCALE, 1.0), dict(TRIED)

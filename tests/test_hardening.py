@@ -13,12 +13,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from typer.testing import CliRunner
 
 from hsplan.cli import app
 from hsplan.limits import MAX_FILE_BYTES, MAX_YAML_DEPTH
 
-from .conftest import SCENES
+from .conftest import ROOT, SCENES
 
 runner = CliRunner()
 HSPLAN = [sys.executable, "-m", "hsplan"]
@@ -445,3 +446,195 @@ def test_a_damaged_cache_is_rebuilt_with_a_one_line_warning(tmp_path: Path) -> N
     assert "rebuilding it" in again.stderr and len(again.stderr.strip().splitlines()) == 1
     assert "built" in again.stdout
     assert runner.invoke(app, args).stderr == "", "the rebuilt file is intact"
+
+
+# -- found in review -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "value",
+    ["2001-02-30", "!!int abc", "!!timestamp 2001-13-45", "!!bool maybe", "9" * 5000],
+    ids=["bad-date", "bad-int", "bad-timestamp", "bad-bool", "5000-digits"],
+)
+def test_values_yaml_cannot_build(tmp_path: Path, value: str) -> None:
+    path = tmp_path / "scene.yaml"
+    path.write_text(f"name: x\ndescription: {value}\n")
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2
+    _one_paragraph_error(result.stderr, str(path))
+    assert "a value cannot be read" in result.stderr and "in quotes" in result.stderr
+    shown = runner.invoke(
+        app, ["plan", "p1_table", "--max-samples", "9", "--set", f"batch={value}"]
+    )
+    assert shown.exit_code == 2
+    _one_paragraph_error(shown.stderr, "--set batch")
+
+
+def test_a_name_yaml_reads_as_a_date_says_to_quote_it(tmp_path: Path) -> None:
+    path = _p1(tmp_path, lambda t: t.replace("name: p1_table", "name: 2024-01-15", 1))
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2
+    assert "YAML read datetime.date(2024, 1, 15) as a date; put it in quotes" in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "the file is empty"),
+        ("name: a\n---\nname: b\n", "a second document"),
+        ("name: a\x00\n", "control characters are not allowed"),
+    ],
+    ids=["empty", "two-documents", "nul"],
+)
+def test_odd_files_get_plain_messages(tmp_path: Path, text: str, message: str) -> None:
+    path = tmp_path / "odd.yaml"
+    path.write_text(text)
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2
+    _one_paragraph_error(result.stderr, str(path))
+    assert message in result.stderr and "\n" not in result.stderr.strip()
+
+
+def test_long_error_lists_are_cut(tmp_path: Path) -> None:
+    extra = "".join(f"unknown_{i}: 1\n" for i in range(500))
+    path = _p1(tmp_path, lambda t: t + extra)
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2
+    assert "; and 490 more" in result.stderr and len(result.stderr) < 2000
+
+
+def test_an_obstacle_quaternion_of_zero_norm(tmp_path: Path) -> None:
+    path = _p1(
+        tmp_path,
+        lambda t: t.replace(
+            "position: [1.9, 0.0, 0.7]}", "position: [1.9, 0.0, 0.7], quaternion: [0, 0, 0, 0]}", 1
+        ),
+    )
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2
+    _one_paragraph_error(result.stderr, str(path))
+    assert "quaternion has zero norm" in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("name", "content"),
+    [("pr2.yaml", "x: 1\n"), ("pr2.srdf", "not xml at all")],
+    ids=["suffix", "not-xml"],
+)
+def test_an_unreadable_srdf(tmp_path: Path, name: str, content: str) -> None:
+    robot = yaml.safe_load((ROOT / "configs" / "robots" / "pr2_right_arm.yaml").read_text())
+    (tmp_path / name).write_text(content)
+    robot["srdf"] = {"path": name}
+    (tmp_path / "robot.yaml").write_text(yaml.safe_dump(robot))
+    path = _p1(tmp_path, lambda t: t.replace("robot: pr2_right_arm", "robot: robot.yaml", 1))
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2, result.stderr
+    _one_paragraph_error(result.stderr, f"field 'srdf': cannot read {tmp_path / name}")
+
+
+def test_a_robot_path_that_is_a_folder(tmp_path: Path) -> None:
+    (tmp_path / "robots.yaml").mkdir()
+    path = _p1(tmp_path, lambda t: t.replace("robot: pr2_right_arm", "robot: robots.yaml", 1))
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2
+    assert "robots.yaml is a folder" in result.stderr
+
+
+def test_special_files_are_never_replaced(tmp_path: Path) -> None:
+    """As root, a rename over /dev/null would have replaced the device with a file."""
+    before = os.stat("/dev/null")
+    for target in ("/dev/null", str(tmp_path / "link")):
+        if target != "/dev/null":
+            os.symlink("/dev/null", target)
+        result = runner.invoke(app, ["plan", "p1_table", "--max-samples", "9", "--out", target])
+        assert result.exit_code == 2
+        assert "is not a regular file" in result.stderr
+    after = os.stat("/dev/null")
+    assert (after.st_mode, after.st_rdev) == (before.st_mode, before.st_rdev)
+
+
+def test_a_link_to_a_file_is_written_through(tmp_path: Path) -> None:
+    real, link = tmp_path / "real.json", tmp_path / "link.json"
+    link.symlink_to(real)
+    result = runner.invoke(
+        app, ["plan", "p1_table", "--max-samples", "300", "--first", "--out", str(link)]
+    )
+    assert result.exit_code == 0, result.stderr
+    assert link.is_symlink() and json.loads(real.read_text())["status"] == "SUCCESS"
+    assert real.stat().st_mode & 0o777 == 0o666 & ~_umask()
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def test_the_default_output_is_checked_before_planning(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "results").write_text("a file where the folder should be")
+    result = runner.invoke(app, ["plan", "p1_table", "--max-samples", "100000"])
+    assert result.exit_code == 2
+    _one_paragraph_error(result.stderr, "option '--out'")
+    assert "results is not a folder" in result.stderr
+
+
+def test_regions_refuses_a_grid_file_named_like_its_summary(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["regions", "p1_table", "--out", str(tmp_path / "r.json")])
+    assert result.exit_code == 2
+    _one_paragraph_error(result.stderr, "option '--out'")
+
+
+def test_report_on_a_bench_folder_this_version_cannot_read(tmp_path: Path) -> None:
+    (tmp_path / "bench.json").write_text(
+        json.dumps({"hsplan": "0.0.1", "bench": {"name": "has a space", "scenes": []}})
+    )
+    result = runner.invoke(app, ["report", str(tmp_path)])
+    assert result.exit_code == 2
+    _one_paragraph_error(result.stderr, str(tmp_path / "bench.json"))
+    assert "written by hsplan 0.0.1" in result.stderr
+
+
+def test_every_status_has_a_code_in_the_ompl_log() -> None:
+    from hsplan.bench.report import STATUSES
+    from hsplan.planning import PlanStatus
+
+    recorded = {s.value for s in PlanStatus} - {"INTERRUPTED"}  # interrupted runs are not kept
+    assert recorded <= set(STATUSES)
+
+
+def test_stop_requests_nest_and_a_second_signal_raises() -> None:
+    from hsplan.interrupt import stop_on_signals
+
+    with stop_on_signals() as outer:
+        with stop_on_signals() as inner:
+            assert inner is outer, "a staged planner's stages share one request"
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)
+            assert inner.requested
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.5)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_one_ctrl_c_stops_every_stage_of_the_decoupled_planner() -> None:
+    from hsplan.planning import Budget, PlanStatus, plan
+    from hsplan.problem import load_problem
+
+    problem = load_problem(SCENES / "p1_table.yaml", seed=0)
+    calls = []
+
+    def send_sigint_once(progress: object) -> None:
+        calls.append(progress)
+        if len(calls) == 10:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    result = plan(
+        problem, "decoupled", Budget(max_samples=200_000), seed=2, observer=send_sigint_once
+    )
+    assert result.status is PlanStatus.INTERRUPTED
+    assert [s.name for s in result.stages or []] == ["base"], "no stage after the interrupted one"
+    assert result.stages is not None and result.stages[0].stopped_by == "interrupt"

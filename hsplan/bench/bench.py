@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from pydantic import ValidationError
+
 from hsplan.bench.runner import run_dask, run_local, tasks
 from hsplan.bench.spec import BenchSpec, Entry, load_bench
 from hsplan.bench.store import RunStore
@@ -166,5 +168,14 @@ def load_folder(folder: Path) -> tuple[BenchSpec, list[dict[str, Any]]]:
     recorded = store.recorded()
     if recorded is None:
         raise ConfigError(f"DIR {folder} holds no bench.json: not a bench folder of hsplan")
-    spec = BenchSpec.model_validate(recorded["bench"])
+    try:
+        spec = BenchSpec.model_validate(recorded["bench"])
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "(top level)"
+        raise ConfigError(
+            f"{store.bench_path}: the recorded bench is not valid for this hsplan "
+            f"(field '{where}': {first['msg']}); it was written by hsplan "
+            f"{recorded.get('hsplan', '?')}"
+        ) from None
     return spec, store.read()

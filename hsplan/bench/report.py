@@ -24,7 +24,18 @@ from hsplan.bench.spec import BenchSpec
 from hsplan.io import write_atomic
 
 #: Statuses of a finished run, as OMPL's enum in the logs.
-STATUSES = ("SUCCESS", "TIMED_OUT", "CRASHED", "OVERRAN", "INVALID_START", "GOAL_UNREACHABLE")
+#: Every status a bench record can have, in the OMPL log's enumeration order (new ones last, so
+#: that the codes of older logs keep their meaning).
+STATUSES = (
+    "SUCCESS",
+    "TIMED_OUT",
+    "CRASHED",
+    "OVERRAN",
+    "INVALID_START",
+    "GOAL_UNREACHABLE",
+    "INVALID_INPUT",
+    "INVALID_PATH",
+)
 
 
 @dataclass(frozen=True)

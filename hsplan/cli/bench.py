@@ -14,8 +14,6 @@ if TYPE_CHECKING:
 from hsplan.cli.output import bench_progress, console, interruptible, user_errors
 from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME, MAX_TRIALS, MAX_WORKERS
 
-#: Exit code after Ctrl-C (128 + SIGINT), as shells report it.
-
 
 @app.command()
 def bench(

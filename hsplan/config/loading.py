@@ -12,6 +12,7 @@ from hsplan.config.data import config_names, find_config
 from hsplan.config.robot import RobotConfig
 from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, UnknownNameError
+from hsplan.io import not_a_file
 from hsplan.limits import MAX_FILE_BYTES, MAX_YAML_DEPTH, MAX_YAML_NODES
 
 M = TypeVar("M", bound=BaseModel)
@@ -166,6 +167,19 @@ def _read_yaml(path: Path) -> tuple[Any, dict[tuple[Any, ...], int]]:
     return data, lines
 
 
+def _construct(loader: Any, node: yaml.Node, source: str | Path) -> Any:
+    """The data of a node tree. PyYAML's constructors raise plain ValueErrors for values it
+    recognises but cannot build (a 30 February, an integer of 5,000 digits, ``!!int abc``)."""
+    try:
+        return loader.construct_document(node)
+    except (ValueError, TypeError, KeyError, OverflowError) as exc:
+        raise ConfigError(
+            f"malformed YAML: a value cannot be read ({exc}); YAML reads unquoted dates, "
+            "numbers and tagged values itself: put a value meant as text in quotes",
+            source=source,
+        ) from None
+
+
 def parse_yaml(
     text: str, source: str | Path, *, lines: bool = True
 ) -> tuple[Any, yaml.Node | None]:
@@ -181,18 +195,30 @@ def parse_yaml(
             node = loader.get_single_node()
             if node is not None:
                 _check_expansion(node, where)
-            data = loader.construct_document(node) if node is not None else None
+            data = _construct(loader, node, source) if node is not None else None
         finally:
             loader.dispose()
     except yaml.MarkedYAMLError as exc:
         problem = exc.problem or exc
+        if problem == "but found another document":
+            problem = "a second document (a '---' line) follows the first; a file holds one"
         raise ConfigError(f"malformed YAML: {problem}", source=where.at(exc.problem_mark)) from None
+    except yaml.reader.ReaderError as exc:  # a character YAML does not allow (NUL, ...)
+        line = text[: exc.position].count("\n") + 1
+        raise ConfigError(
+            f"malformed YAML: {exc.reason} (character #x{exc.character:04x})",
+            source=f"{source}:{line}" if lines else source,
+        ) from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"malformed YAML: {exc}", source=source) from None
     return data, node
 
 
 _TAGS = {"box", "cylinder", "sphere", "mesh", "str"}
+#: What the models are called in messages.
+_KINDS = {"Scene": "scene", "RobotConfig": "robot config", "BenchSpec": "bench"}
+#: Most problems listed in one message (the rest are counted).
+MAX_LISTED = 10
 
 
 def _format_validation(exc: ValidationError, lines: dict[tuple[Any, ...], int]) -> str:
@@ -208,6 +234,11 @@ def _format_validation(exc: ValidationError, lines: dict[tuple[Any, ...], int]) 
         line = lines.get(tuple(path))
         where = f"line {line}, " if line else ""
         message = err["msg"]
+        if err["type"] == "string_type" and not isinstance(err["input"], (dict, list)):
+            message += (
+                f" (YAML read {err['input']!r} as a {type(err['input']).__name__}; put it in "
+                "quotes)"
+            )
         if err["type"] == "extra_forbidden":
             message = "unknown key"
         elif err["type"] == "union_tag_invalid":
@@ -218,7 +249,8 @@ def _format_validation(exc: ValidationError, lines: dict[tuple[Any, ...], int]) 
                 else message
             )
         parts.append(f"{where}field '{field}': {message}")
-    return "; ".join(parts)
+    more = len(parts) - MAX_LISTED
+    return "; ".join(parts[:MAX_LISTED]) + (f"; and {more} more" if more > 0 else "")
 
 
 def load_yaml_mapping(path: str | Path) -> dict[str, Any]:
@@ -237,17 +269,19 @@ def load_model(path: str | Path, model: type[M]) -> M:
     """Read a YAML file and validate it into ``model``; raise :class:`ConfigError` on failure."""
     path = Path(path)
     data, lines = _read_yaml(path)
+    kind = _KINDS.get(model.__name__, model.__name__)
+    if data is None:
+        raise ConfigError(f"the file is empty; a {kind} file is a mapping of fields", source=path)
     if not isinstance(data, dict):
         raise ConfigError(
-            f"expected a mapping of {model.__name__} fields at the top level, "
-            f"got {type(data).__name__}",
+            f"expected a mapping of {kind} fields at the top level, got {type(data).__name__}",
             source=path,
         )
     try:
         return model.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(
-            f"invalid {model.__name__.lower()}: {_format_validation(exc, lines)}", source=path
+            f"invalid {kind}: {_format_validation(exc, lines)}", source=path
         ) from None
 
 
@@ -266,7 +300,9 @@ def resolve_robot_path(
         if not path.is_absolute() and relative_to is not None:
             path = relative_to / path
         if not path.is_file():
-            raise ConfigError(f"field 'robot': robot config file {path} not found", source=source)
+            raise ConfigError(
+                f"field 'robot': robot config file {path} {not_a_file(path)}", source=source
+            )
         return path
     found = find_config("robots", reference)
     if found is None:

@@ -54,6 +54,7 @@ class RegionSpheres(Frozen):
     )
     max_radius: PositiveFloat = Field(
         default=0.04,
+        ge=0.005,
         description="Largest sphere radius when deriving S_b and S_m from the meshes [m]; the "
         "models are at most this much wider than the robot.",
     )

@@ -34,6 +34,8 @@ class _Placed(Frozen):
     def _one_orientation(self) -> _Placed:
         if self.rpy is not None and self.quaternion is not None:
             raise ValueError("give at most one of 'rpy' and 'quaternion'")
+        if self.quaternion is not None and np.linalg.norm(self.quaternion) < 1e-9:
+            raise ValueError("quaternion has zero norm")
         return self
 
     def rotation(self) -> np.ndarray:

@@ -28,12 +28,20 @@ from hsplan.problem import Problem
 from hsplan.regions.inverse import InverseReachability
 from hsplan.regions.reachability import load_or_build
 from hsplan.regions.regions import (
+    FloorCell,
+    GridCell,
+    HeadingCell,
+    Headings,
     ManipulationRegions,
+    Probes,
     RegionParams,
     compute_regions,
     load_regions,
 )
 from hsplan.regions.regions import warm_up as warm_up_regions
+
+#: The region parameters' defaults.
+_REGIONS = RegionParams()
 
 
 class HarmoniousParams(LazyPRMParams):
@@ -55,23 +63,20 @@ class HarmoniousParams(LazyPRMParams):
     regions: str | None = Field(
         default=None, description="A regions file (hsplan regions --out) instead of computing."
     )
-    region_resolution: float = Field(
-        default=0.1, ge=0.01, le=10.0, description="Base grid cell [m]."
+    region_resolution: GridCell = Field(
+        default=_REGIONS.resolution, description="Base grid cell [m]."
     )
-    region_theta_resolution: float = Field(
-        default=float(np.pi / 6),
-        ge=0.01,
-        le=float(2 * np.pi),
-        description="Base grid heading cell [rad].",
+    region_theta_resolution: HeadingCell = Field(
+        default=_REGIONS.theta_resolution, description="Base grid heading cell [rad]."
     )
-    region_floor_resolution: float = Field(
-        default=0.05, ge=0.005, le=1.0, description="GVG floor cell [m]."
+    region_floor_resolution: FloorCell = Field(
+        default=_REGIONS.floor_resolution, description="GVG floor cell [m]."
     )
-    region_probes: int = Field(
-        default=8, gt=0, le=1000, description="Base poses looked up per cell."
+    region_probes: Probes = Field(
+        default=_REGIONS.probes, description="Base poses looked up per cell."
     )
-    region_headings: int = Field(
-        default=2, gt=0, le=64, description="Headings tried along the GVG."
+    region_headings: Headings = Field(
+        default=_REGIONS.headings, description="Headings tried along the GVG."
     )
 
 

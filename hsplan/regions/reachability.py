@@ -29,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from hsplan.errors import HsplanError
 from hsplan.io import write_atomic
+from hsplan.limits import MAX_REACH_SAMPLES
 from hsplan.regions.grid import target_in_base
 from hsplan.robot.model import RobotModel
 from hsplan.world.collision import CollisionChecker
@@ -51,7 +52,7 @@ class ReachabilityParams(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     samples: int = Field(
-        default=400_000, gt=0, le=100_000_000, description="Arm configurations sampled."
+        default=400_000, gt=0, le=MAX_REACH_SAMPLES, description="Arm configurations sampled."
     )
     position_resolution: float = Field(
         default=0.05, ge=0.005, le=1.0, description="Position voxel edge [m]."

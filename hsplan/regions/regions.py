@@ -13,6 +13,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from time import perf_counter
+from typing import Annotated
 
 import numpy as np
 import pinocchio as pin
@@ -35,21 +36,29 @@ NARROW = 2
 REGIONS_FORMAT = 1
 
 
+#: The ranges of the region parameters (shared with the harmonious planner's ``region_*``).
+GridCell = Annotated[float, Field(ge=0.01, le=10.0)]
+HeadingCell = Annotated[float, Field(ge=0.01, le=float(2 * np.pi))]
+FloorCell = Annotated[float, Field(ge=0.005, le=1.0)]
+Probes = Annotated[int, Field(gt=0, le=1000)]
+Headings = Annotated[int, Field(gt=0, le=64)]
+
+
 class RegionParams(BaseModel):
     """Grid and analysis settings (the paper's 0.1 m and 30 degree cells by default)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    resolution: float = Field(default=0.1, gt=0, description="Base grid cell in x and y [m].")
-    theta_resolution: float = Field(
-        default=float(np.pi / 6), gt=0, description="Base grid cell in theta [rad]."
+    resolution: GridCell = Field(default=0.1, description="Base grid cell in x and y [m].")
+    theta_resolution: HeadingCell = Field(
+        default=float(np.pi / 6), description="Base grid cell in theta [rad]."
     )
-    floor_resolution: float = Field(default=0.05, gt=0, description="GVG floor grid cell [m].")
-    probes: int = Field(default=8, gt=0, description="Base poses looked up per grid cell.")
-    headings: int = Field(
-        default=2, gt=0, description="Random headings tried per heading cell along the GVG."
+    floor_resolution: FloorCell = Field(default=0.05, description="GVG floor grid cell [m].")
+    probes: Probes = Field(default=8, description="Base poses looked up per grid cell.")
+    headings: Headings = Field(
+        default=2, description="Random headings tried per heading cell along the GVG."
     )
-    seed: int = Field(default=0, description="Seed of probes and GVG headings.")
+    seed: int = Field(default=0, ge=0, description="Seed of probes and GVG headings.")
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from hsplan.config.robot import ModelSource, RobotConfig
 from hsplan.errors import RobotModelError, UnknownNameError
+from hsplan.io import not_a_file
 
 JointKind = Literal["revolute", "continuous", "prismatic"]
 
@@ -82,7 +83,9 @@ def resolve_source(
             path = config_path.parent / path
         package_dirs = [str(path.parent)]
     if not path.is_file():
-        raise RobotModelError(f"field '{field}': file {path} not found", source=config_path)
+        raise RobotModelError(
+            f"field '{field}': file {path} {not_a_file(path)}", source=config_path
+        )
     return path, package_dirs
 
 
@@ -175,7 +178,13 @@ class RobotModel:
         geom.addAllCollisionPairs()
         if config.srdf is not None:
             self.srdf_path, _ = resolve_source(config.srdf, config_path, "srdf")
-            pin.removeCollisionPairs(model, geom, str(self.srdf_path))
+            try:
+                pin.removeCollisionPairs(model, geom, str(self.srdf_path))
+            except (RuntimeError, ValueError) as exc:  # not XML, not .srdf, bad content
+                reason = " ".join(str(exc).split())
+                raise RobotModelError(
+                    f"field 'srdf': cannot read {self.srdf_path}: {reason}", source=config_path
+                ) from None
         self._disable_extra_pairs(config.disable_collisions)
         self.weights = self._metric_weights()
 

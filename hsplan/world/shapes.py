@@ -22,6 +22,7 @@ from hsplan.config.scene import (
     SphereObstacle,
 )
 from hsplan.errors import ConfigError
+from hsplan.io import not_a_file
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,7 @@ def build_shape(
         path = scene_dir / path
     where = f"obstacle '{obstacle.name}': field 'file': mesh file {path}"
     if not path.is_file():
-        problem = "is a folder" if path.is_dir() else "not found"
-        raise ConfigError(f"{where} {problem}", source=source)
+        raise ConfigError(f"{where} {not_a_file(path)}", source=source)
     try:
         loader = coal.MeshLoader()
         geometry = loader.load(str(path), np.asarray(obstacle.scale, dtype=float))
