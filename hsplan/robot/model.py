@@ -340,6 +340,33 @@ class RobotModel:
                 )
         return ArmJoint(model.names[j], kind, lower, upper, j, joint.idx_q, axis)
 
+    def rigid_pairs(self) -> list[tuple[int, int]]:
+        """Self pairs of bodies on the same joint that neither the SRDF nor the config disables.
+
+        Pinocchio's ``addAllCollisionPairs`` leaves out every pair of geometries with the same
+        parent joint, so :attr:`geom_model` has none of these; with the torso, head and left
+        arm locked onto the base they are real pairs, constant in time (in collision always or
+        never).
+        """
+        model, geoms = self.pin_model, self.geom_model.copy()
+        geoms.removeAllCollisionPairs()
+        objects = geoms.geometryObjects
+        for a in range(len(objects)):
+            for b in range(a + 1, len(objects)):
+                if objects[a].parentJoint == objects[b].parentJoint:
+                    geoms.addCollisionPair(pin.CollisionPair(a, b))
+        if self.srdf_path is not None:
+            pin.removeCollisionPairs(model, geoms, str(self.srdf_path))
+        link = [model.frames[g.parentFrame].name for g in objects]
+        disabled = {frozenset(pair) for pair in self.config.disable_collisions}
+        # Geometries of one link are pieces of one body: never a pair.
+        return [
+            (p.first, p.second)
+            for p in geoms.collisionPairs
+            if link[p.first] != link[p.second]
+            and frozenset((link[p.first], link[p.second])) not in disabled
+        ]
+
     def _disable_extra_pairs(self, pairs: list[tuple[str, str]]) -> None:
         geom = self.geom_model
         links = {

@@ -102,7 +102,7 @@ class CollisionChecker:
         parents = np.array([g.parentJoint for g in gm.geometryObjects])
         self_pairs = [(p.first, p.second) for p in gm.collisionPairs]
         varying = [(a, b) for a, b in self_pairs if parents[a] != parents[b]]
-        constant = _constant_pairs(robot)
+        constant = robot.rigid_pairs()
         for shape in shapes:
             gm.addGeometryObject(
                 pin.GeometryObject(shape.name, 0, pin.SE3(shape.pose), shape.geometry)
@@ -453,6 +453,9 @@ class CollisionChecker:
             self._self_suspects(placements, centers, states, pairs, clearances)
         if self.field.count:
             self._obstacle_suspects(placements, centers, states, pairs, clearances)
+        if not states:  # nothing tabled, no self pairs left to check, no obstacles
+            empty = np.zeros(0, dtype=np.int64)
+            return empty, empty
         state = np.concatenate(states)
         order = np.lexsort((np.concatenate(clearances), state))
         return state[order], np.concatenate(pairs)[order]
@@ -778,33 +781,6 @@ _CHUNK = 512
 _SMALL_BATCH = 12
 
 _TWO_PI = 2.0 * math.pi
-
-
-def _constant_pairs(robot: RobotModel) -> list[tuple[int, int]]:
-    """Self pairs of bodies on the same joint that neither the SRDF nor the config disables.
-
-    Pinocchio's ``addAllCollisionPairs`` (used by :class:`RobotModel`) leaves out every pair
-    of geometries with the same parent joint, so the robot model has none of these; with the
-    torso, head and left arm locked onto the base they are real pairs, constant in time.
-    """
-    model, geoms = robot.pin_model, robot.geom_model.copy()
-    geoms.removeAllCollisionPairs()
-    objects = geoms.geometryObjects
-    for a in range(len(objects)):
-        for b in range(a + 1, len(objects)):
-            if objects[a].parentJoint == objects[b].parentJoint:
-                geoms.addCollisionPair(pin.CollisionPair(a, b))
-    if robot.srdf_path is not None:
-        pin.removeCollisionPairs(model, geoms, str(robot.srdf_path))
-    link = [model.frames[g.parentFrame].name for g in objects]
-    disabled = {frozenset(pair) for pair in robot.config.disable_collisions}
-    # Geometries of one link are pieces of one body: never a pair.
-    return [
-        (p.first, p.second)
-        for p in geoms.collisionPairs
-        if link[p.first] != link[p.second]
-        and frozenset((link[p.first], link[p.second])) not in disabled
-    ]
 
 
 def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,458 @@
+"""Making a robot config from a URDF (``hsplan robots init``): which link pairs to leave out of
+self-collision checking, and postures to start from.
+
+The pair analysis is the one of MoveIt's setup assistant (``collision_updater``): a pair is
+disabled when its links are **adjacent** in the kinematic tree (links without collision
+geometry are looked through), when it is in collision at the **default** posture (every arm
+joint at zero, clipped to its limits), when it is in collision in at least ``always`` of ``N``
+random arm configurations (**always**), or in none of them (**never**). Every other pair
+stays checked. Only the arm joints move; every other joint stays at its locked value, so pairs
+of bodies that do not move with the arm collide always or never.
+
+Postures: ``zero`` (the default posture, when collision-free) and ``tucked``, found by search:
+collision-free, the smallest footprint radius (the farthest any collision geometry reaches
+from the base's vertical axis), and then the arm closest to that axis.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+
+from hsplan.config.robot import BaseSpec, ModelSource, RobotConfig
+from hsplan.errors import ConfigError, RobotModelError
+from hsplan.robot.model import RobotModel, resolve_source
+
+Reason = Literal["adjacent", "default", "always", "never"]
+REASONS: tuple[Reason, ...] = ("adjacent", "default", "always", "never")
+
+
+@dataclass(frozen=True)
+class InitOptions:
+    """What ``hsplan robots init`` is asked for."""
+
+    name: str
+    urdf: ModelSource
+    arm_joints: list[str]
+    end_effector: str
+    srdf: ModelSource | None = None
+    base_link: str | None = None
+    samples: int = 10_000  #: random arm configurations of the pair analysis (MoveIt's default)
+    always: float = 0.95  #: share of samples in collision for "always"
+    tuck_samples: int = 2_000  #: random arm configurations tried for the tucked posture
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class PairVerdict:
+    """A link pair and what the analysis found."""
+
+    links: tuple[str, str]
+    reason: Reason | None  #: why it is disabled; None: it stays checked
+    collisions: int  #: samples in collision (of ``SetupAnalysis.samples``)
+
+
+@dataclass
+class SetupAnalysis:
+    """The outcome of the analysis, ready to be written as a robot config."""
+
+    options: InitOptions
+    pairs: list[PairVerdict]
+    srdf_pairs: int  #: link pairs the SRDF disabled before the analysis
+    postures: dict[str, list[float]]
+    footprints: dict[str, float]  #: footprint radius [m] of each proposed posture
+    rejected: dict[str, str] = field(default_factory=dict)  #: posture -> why it was left out
+
+    @property
+    def disabled(self) -> list[PairVerdict]:
+        return [p for p in self.pairs if p.reason is not None]
+
+    def counts(self) -> dict[str, int]:
+        """Pairs per reason, and the pairs left checked."""
+        out: dict[str, int] = dict.fromkeys([*REASONS, "checked"], 0)
+        for pair in self.pairs:
+            out[pair.reason or "checked"] += 1
+        return out
+
+
+def draft_config(options: InitOptions, postures: dict[str, list[float]]) -> RobotConfig:
+    """The robot config of ``options`` without disabled pairs."""
+    return RobotConfig(
+        name=options.name,
+        description=f"made by hsplan robots init from {options.urdf.path}",
+        urdf=options.urdf,
+        srdf=options.srdf,
+        base=BaseSpec(frame=options.base_link),
+        arm_joints=options.arm_joints,
+        end_effector=options.end_effector,
+        postures=postures,
+    )
+
+
+def draft_robot(options: InitOptions, config_path: Path) -> RobotModel:
+    """The robot of ``options`` with every pair checked (but the SRDF's, if given)."""
+    try:
+        probe = draft_config(options, {"zero": [0.0] * len(options.arm_joints)})
+    except ValueError as exc:  # pydantic: a bad name, an empty joint list
+        raise ConfigError(f"cannot make a robot config: {exc}") from None
+    robot = RobotModel(probe, config_path)
+    zero = np.clip(0.0, robot.arm_lower, robot.arm_upper).tolist()
+    return RobotModel(draft_config(options, {"zero": zero}), config_path)
+
+
+def analyse(
+    options: InitOptions,
+    config_path: Path,
+    progress: Callable[[int, int], None] | None = None,
+) -> SetupAnalysis:
+    """Classify every link pair and propose postures (deterministic for a seed)."""
+    if not 0.0 < options.always <= 1.0:
+        raise ConfigError(f"--always must be in (0, 1], got {options.always}")
+    robot = draft_robot(options, config_path)
+    collide = _PairCollisions(robot)
+    geom = collide.geom
+    link_of = [robot.pin_model.frames[g.parentFrame].name for g in geom.geometryObjects]
+    n_links = len(set(link_of))
+    analysed = len({p for p in collide.link_pairs(link_of) if p[0] != p[1]})
+    srdf_pairs = n_links * (n_links - 1) // 2 - analysed if options.srdf else 0
+    adjacent = adjacent_links(robot.urdf_path, set(link_of))
+    rng = np.random.default_rng(options.seed)
+    zero = np.concatenate([np.zeros(3), robot.posture("zero")])
+    sampler = _ArmSampler(robot, rng)
+    pair_links = collide.link_pairs(link_of)
+    at_default = collide.links_in_collision(zero, pair_links)
+    counts: dict[tuple[str, str], int] = dict.fromkeys({p for p in pair_links if p[0] != p[1]}, 0)
+    step = max(1, options.samples // 100)
+    for i in range(options.samples):
+        for links in collide.links_in_collision(sampler.draw(), pair_links):
+            counts[links] += 1
+        if progress is not None and (i + 1) % step == 0:
+            progress(i + 1, options.samples)
+    verdicts = []
+    for links in sorted(counts):
+        n = counts[links]
+        reason: Reason | None = None
+        if frozenset(links) in adjacent:
+            reason = "adjacent"
+        elif links in at_default:
+            reason = "default"
+        elif n >= options.always * options.samples:
+            reason = "always"
+        elif n == 0:
+            reason = "never"
+        verdicts.append(PairVerdict(links, reason, n))
+    disabled = {p.links for p in verdicts if p.reason is not None}
+    postures, footprints, rejected = _postures(robot, collide, pair_links, disabled, options, rng)
+    return SetupAnalysis(options, verdicts, srdf_pairs, postures, footprints, rejected)
+
+
+def adjacent_links(urdf: Path, with_geometry: set[str]) -> set[frozenset[str]]:
+    """Link pairs joined by a joint in the URDF, looking through links without collision
+    geometry (as MoveIt's setup assistant does): such a link joins its neighbours."""
+    try:
+        root = ET.parse(urdf).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise RobotModelError(f"cannot read URDF {urdf}: {exc}") from None
+    neighbours: dict[str, set[str]] = {}
+    for joint in root.iter("joint"):
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None:
+            continue
+        a, b = parent.get("link", ""), child.get("link", "")
+        neighbours.setdefault(a, set()).add(b)
+        neighbours.setdefault(b, set()).add(a)
+    out: set[frozenset[str]] = set()
+    for link in with_geometry:
+        # Links reachable through geometry-less links only are adjacent to this one.
+        seen, frontier = {link}, [link]
+        while frontier:
+            current = frontier.pop()
+            for other in neighbours.get(current, ()):
+                if other in seen:
+                    continue
+                seen.add(other)
+                if other in with_geometry:
+                    out.add(frozenset((link, other)))
+                else:
+                    frontier.append(other)
+    return out
+
+
+class _ArmSampler:
+    """Uniform arm configurations (continuous joints over [-pi, pi)), the base at the origin."""
+
+    def __init__(self, robot: RobotModel, rng: np.random.Generator) -> None:
+        self.lower = np.where(robot.wraps[3:], -np.pi, robot.arm_lower)
+        self.upper = np.where(robot.wraps[3:], np.pi, robot.arm_upper)
+        self.rng = rng
+
+    def draw(self) -> np.ndarray:
+        return np.concatenate([np.zeros(3), self.rng.uniform(self.lower, self.upper)])
+
+
+class _PairCollisions:
+    """Which link pairs of the robot collide at a configuration (pinocchio + coal)."""
+
+    def __init__(self, robot: RobotModel) -> None:
+        self.robot = robot
+        self.model, self.geom = robot.pin_model, robot.geom_model.copy()
+        # The pairs of bodies rigid with each other too (pinocchio leaves them out).
+        for a, b in robot.rigid_pairs():
+            self.geom.addCollisionPair(pin.CollisionPair(a, b))
+        self.data = self.model.createData()
+        self.gdata = pin.GeometryData(self.geom)
+
+    def link_pairs(self, link_of: list[str]) -> list[tuple[str, str]]:
+        """The (sorted) link pair of each geometry pair, in pinocchio's order."""
+        out = []
+        for pair in self.geom.collisionPairs:
+            a, b = link_of[pair.first], link_of[pair.second]
+            out.append((a, b) if a <= b else (b, a))
+        return out
+
+    def links_in_collision(
+        self,
+        q: np.ndarray,
+        pair_links: list[tuple[str, str]],
+        skip: set[tuple[str, str]] | None = None,
+    ) -> set[tuple[str, str]]:
+        q_pin = self.robot.to_pin(np.asarray(q, dtype=float))
+        pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q_pin, False)
+        results = self.gdata.collisionResults
+        return {
+            links
+            for k, links in enumerate(pair_links)
+            if links[0] != links[1]
+            and (skip is None or links not in skip)
+            and results[k].isCollision()
+        }
+
+    def footprint(self, q: np.ndarray) -> tuple[float, float]:
+        """(footprint radius, mean horizontal distance of the arm's geometry from the base
+        axis) [m] at ``q`` with the base at the origin: the corners of each geometry's local
+        bounding box, placed."""
+        q_pin = self.robot.to_pin(np.asarray(q, dtype=float))
+        pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata, q_pin)
+        arm_joints = {a.pin_id for a in self.robot.arm_joints}
+        radius, arm = 0.0, []
+        for k, g in enumerate(self.geom.geometryObjects):
+            corners = _corners(g.geometry)
+            placement = self.gdata.oMg[k]
+            world = corners @ np.asarray(placement.rotation).T + np.asarray(placement.translation)
+            reach = float(np.hypot(world[:, 0], world[:, 1]).max())
+            radius = max(radius, reach)
+            if _moves_with_arm(self.model, g.parentJoint, arm_joints):
+                arm.append(float(np.hypot(*np.asarray(placement.translation)[:2])))
+        return radius, float(np.mean(arm)) if arm else 0.0
+
+
+def footprint_radius(robot: RobotModel, q: np.ndarray) -> float:
+    """The farthest any collision geometry of the robot reaches from the base's vertical axis
+    at ``q`` [m] (its bounding boxes' corners)."""
+    return _PairCollisions(robot).footprint(q)[0]
+
+
+def init_robot(
+    options: InitOptions,
+    out: Path,
+    *,
+    force: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> SetupAnalysis:
+    """Analyse the robot of ``options`` and write its config to ``out`` (atomically), which
+    must not exist unless ``force``; the written file validates as a robot config."""
+    from hsplan.config.loading import load_model
+    from hsplan.io import check_output, write_atomic
+
+    if out.exists() and not force:
+        raise ConfigError(f"option '--out': {out} exists; pass --force to overwrite it")
+    check_output(out, "--out", create_parent=True)
+    analysis = analyse(options, out, progress)
+    write_atomic(out, config_text(analysis), create_parent=True)
+    load_model(out, RobotConfig)  # what was written reads back
+    return analysis
+
+
+def _corners(geometry: object) -> np.ndarray:
+    geometry.computeLocalAABB()  # type: ignore[attr-defined]
+    box = geometry.aabb_local  # type: ignore[attr-defined]
+    lo, hi = np.asarray(box.min_), np.asarray(box.max_)
+    return np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+
+
+def _moves_with_arm(model: pin.Model, joint: int, arm_joints: set[int]) -> bool:
+    while joint > 0:
+        if joint in arm_joints:
+            return True
+        joint = int(model.parents[joint])
+    return False
+
+
+#: Refinement steps of the tucked-posture search, and its first step size [rad].
+TUCK_STEPS = 300
+TUCK_SIGMA = 0.3
+
+
+def _postures(
+    robot: RobotModel,
+    collide: _PairCollisions,
+    pair_links: list[tuple[str, str]],
+    disabled: set[tuple[str, str]],
+    options: InitOptions,
+    rng: np.random.Generator,
+) -> tuple[dict[str, list[float]], dict[str, float], dict[str, str]]:
+    """``zero`` (if collision-free) and ``tucked``: the best of ``tuck_samples`` random
+    collision-free arm configurations by (footprint radius, arm distance from the axis),
+    refined by a shrinking random walk that keeps only collision-free improvements."""
+
+    def hits(q: np.ndarray) -> set[tuple[str, str]]:
+        return collide.links_in_collision(q, pair_links, disabled)
+
+    def score(q: np.ndarray) -> tuple[float, float]:
+        return collide.footprint(q)
+
+    postures: dict[str, list[float]] = {}
+    footprints: dict[str, float] = {}
+    rejected: dict[str, str] = {}
+    zero = np.concatenate([np.zeros(3), robot.posture("zero")])
+    in_collision = hits(zero)
+    if in_collision:
+        a, b = sorted(in_collision)[0]
+        rejected["zero"] = f"in collision ({a} <-> {b})"
+    else:
+        postures["zero"] = zero[3:].tolist()
+        footprints["zero"] = score(zero)[0]
+    sampler = _ArmSampler(robot, rng)
+    best: np.ndarray | None = None
+    best_score = (math.inf, math.inf)
+    for _ in range(options.tuck_samples):
+        q = sampler.draw()
+        if hits(q):
+            continue
+        s = score(q)
+        if s < best_score:
+            best, best_score = q, s
+    if best is None:
+        rejected["tucked"] = f"none of {options.tuck_samples} random arm configurations is free"
+        return postures, footprints, rejected
+    sigma = TUCK_SIGMA
+    for _ in range(TUCK_STEPS):
+        trial = best.copy()
+        trial[3:] = np.clip(
+            trial[3:] + rng.normal(0.0, sigma, len(trial) - 3), sampler.lower, sampler.upper
+        )
+        if not hits(trial):
+            s = score(trial)
+            if s < best_score:
+                best, best_score = trial, s
+                continue
+        sigma = max(0.01, sigma * 0.98)
+    # Written with 5 decimals: kept that far inside the limits so that rounding stays inside.
+    inside = np.clip(best[3:], sampler.lower + 1e-4, sampler.upper - 1e-4)
+    postures["tucked"] = [round(float(v), 5) for v in inside]
+    footprints["tucked"] = best_score[0]
+    return postures, footprints, rejected
+
+
+def config_text(analysis: SetupAnalysis) -> str:
+    """The robot config as YAML, each disabled pair commented with its reason."""
+    o = analysis.options
+    q = _quote
+
+    def source(s: ModelSource) -> str:
+        package = f"package: {s.package}, " if s.package else ""
+        return f"{{{package}path: {q(s.path)}}}"
+
+    n = o.samples
+    lines = [
+        f"# Made by `hsplan robots init` (seed {o.seed}, {n} arm samples, always >= {o.always:g}).",
+        "# Disabled pairs, as MoveIt's setup assistant finds them: adjacent in the kinematic",
+        "# tree, in collision at the default posture, in collision in (almost) every sample,",
+        "# or in none.",
+        f"name: {q(o.name)}",
+        f"description: {q(f'made by hsplan robots init from {o.urdf.path}')}",
+        f"urdf: {source(o.urdf)}",
+    ]
+    if o.srdf is not None:
+        lines.append(f"srdf: {source(o.srdf)}")
+    lines.append(
+        "base: {type: planar" + (f", frame: {q(o.base_link)}" if o.base_link else "") + "}"
+    )
+    lines.append("arm_joints:")
+    lines += [f"  - {q(j)}" for j in o.arm_joints]
+    lines.append(f"end_effector: {q(o.end_effector)}")
+    lines.append("postures:")
+    for name, values in analysis.postures.items():
+        shown = ", ".join(str(round(float(v), 5)) for v in values)
+        lines.append(f"  {name}: [{shown}]  # footprint radius {analysis.footprints[name]:.3f} m")
+    for name, why in analysis.rejected.items():
+        lines.append(f"  # {name}: left out, {why}")
+    disabled = analysis.disabled
+    lines.append("disable_collisions:" + ("" if disabled else " []"))
+    for pair in disabled:
+        why = {
+            "adjacent": "adjacent",
+            "default": "in collision at the default posture",
+            "always": f"in collision in {pair.collisions} of {n} samples",
+            "never": f"never in collision in {n} samples",
+        }[pair.reason or "never"]
+        lines.append(f"  - [{q(pair.links[0])}, {q(pair.links[1])}]  # {why}")
+    return "\n".join(lines) + "\n"
+
+
+def _quote(text: str) -> str:
+    """A YAML scalar for ``text``: plain where safe, else a JSON (double-quoted) string."""
+    import json
+
+    safe = text and all(c.isalnum() or c in "_-./" for c in text) and not text[0].isdigit()
+    if safe and text.lower() not in ("yes", "no", "true", "false", "null", "on", "off", "y", "n"):
+        return text
+    return json.dumps(text)
+
+
+def srdf_source(path: str | None, erd: str | None, config_path: Path) -> ModelSource | None:
+    """The SRDF option as a model source (relative paths kept relative to the config file)."""
+    if erd is not None:
+        return ModelSource(package="example-robot-data", path=erd)
+    if path is not None:
+        return ModelSource(path=_relative(Path(path), config_path))
+    return None
+
+
+def urdf_source(path: str | None, erd: str | None, config_path: Path) -> ModelSource:
+    """The URDF option as a model source."""
+    if erd is not None:
+        return ModelSource(package="example-robot-data", path=erd)
+    assert path is not None
+    return ModelSource(path=_relative(Path(path), config_path))
+
+
+def _relative(path: Path, config_path: Path) -> str:
+    import os
+
+    return os.path.relpath(path.resolve(), config_path.resolve().parent)
+
+
+__all__ = [
+    "InitOptions",
+    "PairVerdict",
+    "SetupAnalysis",
+    "adjacent_links",
+    "analyse",
+    "config_text",
+    "draft_robot",
+    "footprint_radius",
+    "init_robot",
+    "resolve_source",
+    "srdf_source",
+    "urdf_source",
+]
