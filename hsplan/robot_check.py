@@ -71,13 +71,15 @@ def check_robot(
         outside = [
             j.name
             for j, v, lo, hi in zip(robot.arm_joints, q[3:], low, high, strict=True)
-            if not lo - 1e-9 <= v <= hi + 1e-9
+            if j.kind != "continuous" and not lo - 1e-9 <= v <= hi + 1e-9
         ]
         if outside:
             errors.append(f"posture '{name}' is outside the limits of {', '.join(outside)}")
-    for joint in robot.arm_joints:
-        if joint.upper - joint.lower <= 1e-9:
-            warnings.append(f"arm joint '{joint.name}' has zero range ({joint.lower:g})")
+    for joint in robot.arm_joints:  # (a zero range is refused when the robot loads)
+        if joint.kind != "continuous" and joint.upper - joint.lower < 1e-3:
+            warnings.append(
+                f"arm joint '{joint.name}' has almost no range ({joint.upper - joint.lower:.2g})"
+            )
     if not _end_effector_moves(robot):
         warnings.append(
             f"end-effector frame '{config.end_effector}' does not move with the arm joints"

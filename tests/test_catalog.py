@@ -66,8 +66,10 @@ def test_config_search_order(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) ->
 
     listed = runner.invoke(app, ["robots", "--json"])
     assert listed.exit_code == 0, listed.output
-    [row] = json.loads(listed.stdout)
+    rows = {r["name"]: r for r in json.loads(listed.stdout)}
+    row = rows["pr2_right_arm"]
     assert row["description"] == "from the environment" and row["source"] == f"${CONFIG_DIR_ENV}"
+    assert rows["tiago"]["source"] == "bundled"
 
     # A path in the scene's robot field wins over every folder.
     scene = (

@@ -180,7 +180,7 @@ def test_one_bad_scene_among_good_ones(tmp_path: Path) -> None:
 def test_robots_list_and_show() -> None:
     listed = runner.invoke(app, ["robots", "--json"])
     assert listed.exit_code == 0
-    assert [r["name"] for r in json.loads(listed.stdout)] == ["pr2_right_arm"]
+    assert [r["name"] for r in json.loads(listed.stdout)] == ["pr2_right_arm", "tiago"]
     shown = runner.invoke(app, ["robots", "--show", "pr2_right_arm", "--json"])
     assert shown.exit_code == 0, shown.stderr
     details = json.loads(shown.stdout)

@@ -260,3 +260,76 @@ def _quaternion(rotation: np.ndarray) -> tuple[float, float, float, float]:
 
     q = pin.Quaternion(rotation)
     return float(q.w), float(q.x), float(q.y), float(q.z)
+
+
+@pytest.mark.parametrize("scene", ["t1_tiago_table", "t2_tiago_door"])
+@pytest.mark.parametrize("planner", ["coupled", "harmonious"])
+def test_the_tiago_plans_its_scenes(scene: str, planner: str) -> None:
+    from hsplan.planning import Budget, PlanStatus, plan
+    from hsplan.problem import load_problem
+
+    from .conftest import SCENES
+
+    problem = load_problem(SCENES / f"{scene}.yaml", seed=0)
+    result = plan(problem, planner, Budget(max_samples=8000, first=True), seed=1)
+    assert result.status is PlanStatus.SUCCESS, result.message
+    assert result.verification_resolution is not None
+
+
+def test_init_into_a_folder_that_does_not_exist_yet(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _toy(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    args = ["robots", "init", "--urdf", "toy.urdf", "--arm-joints", ",".join(ARM)]
+    result = runner.invoke(app, [*args, "--end-effector", "tool", "--samples", "100"])
+    assert result.exit_code == 0, result.stderr
+    written = tmp_path / "configs" / "robots" / "toy.yaml"
+    assert yaml.safe_load(written.read_text())["urdf"]["path"] == "../../toy.urdf"
+    load_robot_config(written)
+
+
+def test_names_yaml_would_read_as_other_things_are_quoted() -> None:
+    from hsplan.robot.setup import _quote
+
+    for name in ["-1", ".5", ".inf", "yes", "no", "null", "a b", "1link", "x:y", ""]:
+        assert yaml.safe_load(f"k: {_quote(name)}")["k"] == name, name
+    assert _quote("arm_1_link") == "arm_1_link"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--arm-joints", "arm_1_joint,arm_3_joint", "--base-link", "upper"], "--base-link upper"),
+        (["--arm-joints", "arm_1_joint,arm_1_joint"], "arm_joints lists a joint twice"),
+        (["--arm-joints", "arm_1_joint", "--name", "my robot"], "option '--name'"),
+        (["--arm-joints", "arm_1_joint", "--srdf", "none.srdf"], "option '--srdf': none.srdf"),
+    ],
+    ids=["base-link", "twice", "name", "srdf"],
+)
+def test_init_messages_name_the_option(tmp_path: Path, args: list[str], message: str) -> None:
+    urdf = _toy(tmp_path)
+    base = ["robots", "init", "--urdf", str(urdf), "--end-effector", "tool"]
+    result = runner.invoke(app, [*base, *args, "--out", str(tmp_path / "x.yaml")])
+    assert result.exit_code == 2
+    assert message in result.stderr
+    assert "Traceback" not in result.stderr and "pydantic" not in result.stderr
+
+
+def test_arm_joints_off_one_chain_are_refused(tmp_path: Path) -> None:
+    args = ["robots", "init", "--erd", "tiago_description/robots/tiago_no_hand.urdf"]
+    args += ["--arm-joints", "arm_1_joint,head_1_joint", "--end-effector", "arm_tool_link"]
+    result = runner.invoke(app, [*args, "--out", str(tmp_path / "x.yaml")])
+    assert result.exit_code == 2
+    assert "along one chain" in result.stderr
+
+
+def test_a_joint_of_zero_range_is_named(tmp_path: Path) -> None:
+    urdf = _toy(tmp_path)
+    urdf.write_text(urdf.read_text().replace('lower="-2.0" upper="2.0"', 'lower="0.2" upper="0.2"'))
+    args = ["robots", "init", "--urdf", str(urdf), "--arm-joints", ",".join(ARM)]
+    result = runner.invoke(
+        app, [*args, "--end-effector", "tool", "--out", str(tmp_path / "x.yaml")]
+    )
+    assert result.exit_code == 2
+    assert "arm joint 'arm_3_joint' has zero range" in result.stderr

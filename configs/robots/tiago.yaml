@@ -15,9 +15,17 @@ arm_joints:
   - arm_6_joint
   - arm_7_joint
 end_effector: arm_tool_link
+# The other joints, locked as the pairs were analysed: run init again after
+# changing them.
+locked_joints:
+  torso_lift_joint: 0.0
+  head_1_joint: 0.0
+  head_2_joint: 0.0
+  wheel_left_joint: 0.0
+  wheel_right_joint: 0.0
 postures:
   zero: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # footprint radius 0.817 m
-  tucked: [0.12098, -1.45917, -0.02505, 2.35609, -0.03029, -1.10635, 0.8903]  # footprint radius 0.353 m
+  tucked: [0.12098, -1.45917, -0.02505, 2.35619, -0.03029, -1.10635, 0.8903]  # footprint radius 0.353 m
 disable_collisions:
   - [arm_1_link, arm_2_link]  # adjacent
   - [arm_1_link, arm_3_link]  # never in collision in 10000 samples

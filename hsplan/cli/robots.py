@@ -20,7 +20,8 @@ from hsplan.cli.output import (
 )
 from hsplan.config.data import robot_catalog
 from hsplan.config.loading import load_robot_config
-from hsplan.errors import ConfigError
+from hsplan.errors import ConfigError, HsplanError
+from hsplan.io import not_a_file
 from hsplan.limits import MAX_SEED
 from hsplan.robot.model import RobotModel
 
@@ -252,8 +253,14 @@ def init(
             tuck_samples=tuck_samples,
             seed=seed,
         )
-        with build_progress(f"pair analysis ({samples} samples)") as progress:
-            analysis = init_robot(options, target, force=force, progress=progress)
+        for option, given in (("--urdf", urdf), ("--srdf", srdf)):
+            if given is not None and not given.is_file():
+                raise ConfigError(f"option '{option}': {given} {not_a_file(given)}")
+        try:
+            with build_progress(f"pair analysis ({samples} samples)") as progress:
+                analysis = init_robot(options, target, force=force, progress=progress)
+        except HsplanError as error:
+            raise _as_option(error) from None
     counts = analysis.counts()
     summary = {
         "file": str(target),
@@ -266,9 +273,11 @@ def init(
     if as_json:
         print_json(summary)
         return
-    table = Table(title=f"{robot_name}: {sum(counts.values())} link pairs")
+    table = Table(title=f"{robot_name}: {sum(counts.values())} link pairs analysed")
     table.add_column("pairs")
     table.add_column("count")
+    if analysis.srdf_pairs:
+        table.add_row("disabled by the SRDF (not analysed)", str(analysis.srdf_pairs))
     for reason in ("adjacent", "default", "always", "never", "checked"):
         label = {"default": "in collision at the default posture", "checked": "left checked"}
         table.add_row(label.get(reason, reason), str(counts[reason]))
@@ -279,6 +288,25 @@ def init(
     for posture, why in analysis.rejected.items():
         out_console.print(f"  posture {posture} left out: {why}", markup=False)
     out_console.print(f"  written: {target}", markup=False)
+
+
+#: The config fields of `robots init`'s options, for its messages.
+_OPTIONS = {
+    "urdf": "--urdf / --erd",
+    "srdf": "--srdf / --srdf-erd",
+    "arm_joints": "--arm-joints",
+    "end_effector": "--end-effector",
+    "name": "--name",
+}
+
+
+def _as_option(error: HsplanError) -> ConfigError:
+    """An error about the config being made, in terms of `robots init`'s options (the config
+    file does not exist yet)."""
+    message = error.message
+    for name, option in _OPTIONS.items():
+        message = message.replace(f"field '{name}'", f"option '{option}'")
+    return ConfigError(message)
 
 
 def _print_robot(details: dict[str, Any]) -> None:

@@ -9,6 +9,7 @@ Pinocchio's own vector (planar and continuous joints as cos/sin pairs) appears o
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 from pathlib import Path
 from typing import Literal
 
@@ -138,7 +139,8 @@ class RobotModel:
         self.geom_model: pin.GeometryModel = geom
 
         order = [model.getJointId(n) for n in config.arm_joints]
-        if order != sorted(order):
+        chain = all(_is_ancestor(model, a, b) for a, b in pairwise(order))
+        if order != sorted(order) or not chain:
             raise RobotModelError(
                 "field 'arm_joints': list the joints from base to tip along one chain",
                 source=config_path,
@@ -333,6 +335,12 @@ class RobotModel:
         else:
             lower = float(model.lowerPositionLimit[joint.idx_q])
             upper = float(model.upperPositionLimit[joint.idx_q])
+            if np.isfinite(lower) and lower == upper:
+                raise RobotModelError(
+                    f"arm joint '{model.names[j]}' has zero range in the URDF (lower = upper = "
+                    f"{lower:g}): lock it in 'locked_joints' instead of planning it",
+                    source=self.config_path,
+                )
             if not (np.isfinite(lower) and np.isfinite(upper) and lower < upper):
                 raise RobotModelError(
                     f"arm joint '{model.names[j]}' has no finite limits in the URDF",
@@ -411,6 +419,15 @@ class RobotModel:
             else:
                 weights.append(float(np.linalg.norm(ee - placements[joint.pin_id][:3, 3])))
         return np.maximum(np.asarray(weights), 1e-3)
+
+
+def _is_ancestor(model: pin.Model, ancestor: int, joint: int) -> bool:
+    """Whether ``ancestor`` lies on the path from ``joint`` to the root."""
+    while joint > 0:
+        joint = int(model.parents[joint])
+        if joint == ancestor:
+            return True
+    return False
 
 
 def _set_joint(model: pin.Model, q: np.ndarray, j: int, value: float) -> None:

@@ -17,17 +17,19 @@ from the base's vertical axis), and then the arm closest to that axis.
 from __future__ import annotations
 
 import math
+import os
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 import pinocchio as pin
+from pydantic import ValidationError
 
 from hsplan.config.robot import BaseSpec, ModelSource, RobotConfig
-from hsplan.errors import ConfigError, RobotModelError
+from hsplan.errors import ConfigError, RobotModelError, UnknownNameError
 from hsplan.robot.model import RobotModel, resolve_source
 
 Reason = Literal["adjacent", "default", "always", "never"]
@@ -69,6 +71,7 @@ class SetupAnalysis:
     postures: dict[str, list[float]]
     footprints: dict[str, float]  #: footprint radius [m] of each proposed posture
     rejected: dict[str, str] = field(default_factory=dict)  #: posture -> why it was left out
+    locked: dict[str, float] = field(default_factory=dict)  #: the locked joints as analysed
 
     @property
     def disabled(self) -> list[PairVerdict]:
@@ -97,14 +100,58 @@ def draft_config(options: InitOptions, postures: dict[str, list[float]]) -> Robo
 
 
 def draft_robot(options: InitOptions, config_path: Path) -> RobotModel:
-    """The robot of ``options`` with every pair checked (but the SRDF's, if given)."""
+    """The robot of ``options`` with every pair checked (but the SRDF's, if given). Files are
+    loaded by absolute path: the config's folder need not exist yet."""
+    options = replace(
+        options,
+        urdf=_absolute(options.urdf, config_path),
+        srdf=_absolute(options.srdf, config_path) if options.srdf else None,
+    )
     try:
         probe = draft_config(options, {"zero": [0.0] * len(options.arm_joints)})
-    except ValueError as exc:  # pydantic: a bad name, an empty joint list
-        raise ConfigError(f"cannot make a robot config: {exc}") from None
+    except ValidationError as exc:  # a bad name, a joint twice
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"])
+        message = first["msg"].removeprefix("Value error, ")
+        field = f"field '{where}': " if where else ""
+        raise ConfigError(f"cannot make a robot config: {field}{message}") from None
     robot = RobotModel(probe, config_path)
-    zero = np.clip(0.0, robot.arm_lower, robot.arm_upper).tolist()
+    if options.base_link is not None:
+        frames = {f.name for f in robot.pin_model.frames}
+        if options.base_link not in frames:
+            raise UnknownNameError("link", options.base_link, frames, field="--base-link")
+        if options.base_link != _urdf_root(robot.urdf_path):
+            raise ConfigError(
+                f"--base-link {options.base_link}: hsplan carries the planar base joint on the "
+                f"URDF's root link ({_urdf_root(robot.urdf_path)}); other base links are not "
+                "supported"
+            )
+    zero = [_inside(0.0, lo, hi) for lo, hi in zip(robot.arm_lower, robot.arm_upper, strict=True)]
     return RobotModel(draft_config(options, {"zero": zero}), config_path)
+
+
+def _absolute(source: ModelSource, config_path: Path) -> ModelSource:
+    if source.package is not None or Path(source.path).is_absolute():
+        return source
+    return ModelSource(path=os.path.abspath(config_path.parent / source.path))
+
+
+def _urdf_root(urdf: Path) -> str:
+    """The URDF's root link: the one that is nobody's child."""
+    root = ET.parse(urdf).getroot()
+    children = {c.get("link") for c in root.iter("child")}
+    links = [link.get("name", "") for link in root.iter("link")]
+    return next((link for link in links if link not in children), links[0] if links else "")
+
+
+def _inside(value: float, lower: float, upper: float) -> float:
+    """``value`` clipped to [lower, upper] and written with 5 decimals, still inside."""
+    v = round(min(max(float(value), lower), upper), 5)
+    if v < lower:
+        v = math.ceil(lower * 1e5) / 1e5
+    if v > upper:
+        v = math.floor(upper * 1e5) / 1e5
+    return v if lower <= v <= upper else float(lower)
 
 
 def analyse(
@@ -150,7 +197,8 @@ def analyse(
         verdicts.append(PairVerdict(links, reason, n))
     disabled = {p.links for p in verdicts if p.reason is not None}
     postures, footprints, rejected = _postures(robot, collide, pair_links, disabled, options, rng)
-    return SetupAnalysis(options, verdicts, srdf_pairs, postures, footprints, rejected)
+    locked = {name: float(v) for name, v in robot.locked_values.items()}
+    return SetupAnalysis(options, verdicts, srdf_pairs, postures, footprints, rejected, locked)
 
 
 def adjacent_links(urdf: Path, with_geometry: set[str]) -> set[frozenset[str]]:
@@ -208,6 +256,12 @@ class _PairCollisions:
             self.geom.addCollisionPair(pin.CollisionPair(a, b))
         self.data = self.model.createData()
         self.gdata = pin.GeometryData(self.geom)
+        arm_joints = {a.pin_id for a in robot.arm_joints}
+        self.corners = [_corners(g.geometry) for g in self.geom.geometryObjects]
+        self.on_arm = [
+            _moves_with_arm(self.model, g.parentJoint, arm_joints)
+            for g in self.geom.geometryObjects
+        ]
 
     def link_pairs(self, link_of: list[str]) -> list[tuple[str, str]]:
         """The (sorted) link pair of each geometry pair, in pinocchio's order."""
@@ -234,23 +288,23 @@ class _PairCollisions:
             and results[k].isCollision()
         }
 
-    def footprint(self, q: np.ndarray) -> tuple[float, float]:
+    def footprint(self, q: np.ndarray) -> tuple[float, float, float]:
         """(footprint radius, mean horizontal distance of the arm's geometry from the base
-        axis) [m] at ``q`` with the base at the origin: the corners of each geometry's local
-        bounding box, placed."""
+        axis, lowest point of the arm's geometry) [m] at ``q`` with the base at the origin:
+        the corners of each geometry's local bounding box, placed."""
         q_pin = self.robot.to_pin(np.asarray(q, dtype=float))
         pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata, q_pin)
-        arm_joints = {a.pin_id for a in self.robot.arm_joints}
-        radius, arm = 0.0, []
-        for k, g in enumerate(self.geom.geometryObjects):
-            corners = _corners(g.geometry)
+        radius, arm, lowest = 0.0, [], math.inf
+        for k in range(len(self.corners)):
             placement = self.gdata.oMg[k]
-            world = corners @ np.asarray(placement.rotation).T + np.asarray(placement.translation)
-            reach = float(np.hypot(world[:, 0], world[:, 1]).max())
-            radius = max(radius, reach)
-            if _moves_with_arm(self.model, g.parentJoint, arm_joints):
+            world = self.corners[k] @ np.asarray(placement.rotation).T + np.asarray(
+                placement.translation
+            )
+            radius = max(radius, float(np.hypot(world[:, 0], world[:, 1]).max()))
+            if self.on_arm[k]:
                 arm.append(float(np.hypot(*np.asarray(placement.translation)[:2])))
-        return radius, float(np.mean(arm)) if arm else 0.0
+                lowest = min(lowest, float(world[:, 2].min()))
+        return radius, float(np.mean(arm)) if arm else 0.0, lowest
 
 
 def footprint_radius(robot: RobotModel, q: np.ndarray) -> float:
@@ -268,15 +322,24 @@ def init_robot(
 ) -> SetupAnalysis:
     """Analyse the robot of ``options`` and write its config to ``out`` (atomically), which
     must not exist unless ``force``; the written file validates as a robot config."""
-    from hsplan.config.loading import load_model
+    import yaml
+
     from hsplan.io import check_output, write_atomic
 
+    if out.is_dir():
+        raise ConfigError(f"option '--out': {out} is a folder")
     if out.exists() and not force:
         raise ConfigError(f"option '--out': {out} exists; pass --force to overwrite it")
     check_output(out, "--out", create_parent=True)
     analysis = analyse(options, out, progress)
-    write_atomic(out, config_text(analysis), create_parent=True)
-    load_model(out, RobotConfig)  # what was written reads back
+    text = config_text(analysis)
+    try:  # what is written must read back as it was meant
+        RobotConfig.model_validate(yaml.safe_load(text))
+    except (yaml.YAMLError, ValidationError) as exc:
+        raise ConfigError(
+            f"the robot config made for {options.name} does not read back: {exc}"
+        ) from None
+    write_atomic(out, text, create_parent=True)
     return analysis
 
 
@@ -317,32 +380,34 @@ def _postures(
     def hits(q: np.ndarray) -> set[tuple[str, str]]:
         return collide.links_in_collision(q, pair_links, disabled)
 
-    def score(q: np.ndarray) -> tuple[float, float]:
-        return collide.footprint(q)
+    def score(q: np.ndarray) -> tuple[float, float] | None:
+        """(footprint radius, arm distance from the axis); None below the floor (z = 0)."""
+        radius, arm, lowest = collide.footprint(q)
+        return (radius, arm) if lowest >= 0.0 else None
 
     postures: dict[str, list[float]] = {}
     footprints: dict[str, float] = {}
     rejected: dict[str, str] = {}
     zero = np.concatenate([np.zeros(3), robot.posture("zero")])
-    in_collision = hits(zero)
-    if in_collision:
-        a, b = sorted(in_collision)[0]
-        rejected["zero"] = f"in collision ({a} <-> {b})"
+    zero_score = score(zero)
+    if zero_score is None:
+        rejected["zero"] = "the arm reaches below the floor"
     else:
         postures["zero"] = zero[3:].tolist()
-        footprints["zero"] = score(zero)[0]
+        footprints["zero"] = zero_score[0]
     sampler = _ArmSampler(robot, rng)
     best: np.ndarray | None = None
-    best_score = (math.inf, math.inf)
+    best_score: tuple[float, float] = (math.inf, math.inf)
     for _ in range(options.tuck_samples):
         q = sampler.draw()
-        if hits(q):
-            continue
         s = score(q)
-        if s < best_score:
-            best, best_score = q, s
+        if s is None or s >= best_score or hits(q):
+            continue
+        best, best_score = q, s
     if best is None:
-        rejected["tucked"] = f"none of {options.tuck_samples} random arm configurations is free"
+        rejected["tucked"] = (
+            f"none of {options.tuck_samples} random arm configurations is free and above the floor"
+        )
         return postures, footprints, rejected
     sigma = TUCK_SIGMA
     for _ in range(TUCK_STEPS):
@@ -350,16 +415,27 @@ def _postures(
         trial[3:] = np.clip(
             trial[3:] + rng.normal(0.0, sigma, len(trial) - 3), sampler.lower, sampler.upper
         )
-        if not hits(trial):
-            s = score(trial)
-            if s < best_score:
-                best, best_score = trial, s
-                continue
+        s = score(trial)
+        if s is not None and s < best_score and not hits(trial):
+            best, best_score = trial, s
+            continue
         sigma = max(0.01, sigma * 0.98)
-    # Written with 5 decimals: kept that far inside the limits so that rounding stays inside.
-    inside = np.clip(best[3:], sampler.lower + 1e-4, sampler.upper - 1e-4)
-    postures["tucked"] = [round(float(v), 5) for v in inside]
-    footprints["tucked"] = best_score[0]
+    # As written (5 decimals, inside the limits), checked again.
+    written = np.concatenate(
+        [
+            np.zeros(3),
+            [
+                _inside(v, lo, hi)
+                for v, lo, hi in zip(best[3:], sampler.lower, sampler.upper, strict=True)
+            ],
+        ]
+    )
+    final = score(written)
+    if final is None or hits(written):
+        rejected["tucked"] = "the best posture found collides once rounded to 5 decimals"
+        return postures, footprints, rejected
+    postures["tucked"] = written[3:].tolist()
+    footprints["tucked"] = final[0]
     return postures, footprints, rejected
 
 
@@ -390,6 +466,10 @@ def config_text(analysis: SetupAnalysis) -> str:
     lines.append("arm_joints:")
     lines += [f"  - {q(j)}" for j in o.arm_joints]
     lines.append(f"end_effector: {q(o.end_effector)}")
+    lines.append("# The other joints, locked as the pairs were analysed: run init again after")
+    lines.append("# changing them.")
+    lines.append("locked_joints:" + ("" if analysis.locked else " {}"))
+    lines += [f"  {q(name)}: {round(v, 6)}" for name, v in analysis.locked.items()]
     lines.append("postures:")
     for name, values in analysis.postures.items():
         shown = ", ".join(str(round(float(v), 5)) for v in values)
@@ -413,8 +493,10 @@ def _quote(text: str) -> str:
     """A YAML scalar for ``text``: plain where safe, else a JSON (double-quoted) string."""
     import json
 
-    safe = text and all(c.isalnum() or c in "_-./" for c in text) and not text[0].isdigit()
-    if safe and text.lower() not in ("yes", "no", "true", "false", "null", "on", "off", "y", "n"):
+    import yaml
+
+    safe = text and all(c.isalnum() or c in "_-./" for c in text) and text[0].isalpha()
+    if safe and yaml.safe_load(text) == text:
         return text
     return json.dumps(text)
 
