@@ -125,3 +125,30 @@ def test_planners_lists_parameters() -> None:
     rows = {row["name"]: row for row in json.loads(result.stdout)}
     assert set(rows) == set(planner_names())
     assert rows["coupled"]["parameters"]["resolution"]["value"] == 0.01
+
+
+def test_a_result_names_what_was_planned(tmp_path: Path) -> None:
+    """Scene and robot files and content digests, for replaying a result later: the digest
+    ignores comments and layout and changes with any value."""
+    from hsplan.config.base import content_digest
+    from hsplan.config.loading import load_robot_config, load_scene
+
+    scene = tmp_path / "scene.yaml"
+    scene.write_text((P1).read_text())
+    out = tmp_path / "r.json"
+    result = runner.invoke(
+        app, ["plan", str(scene), "--max-samples", "300", "--first", "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.stderr
+    data = json.loads(out.read_text())
+    assert data["scene_file"] == str(scene.resolve())
+    assert data["scene_sha256"] == content_digest(load_scene(scene))
+    config, config_path = load_robot_config("pr2_right_arm")
+    assert data["robot_file"] == str(config_path.resolve())
+    assert data["robot_sha256"] == content_digest(config)
+    scene.write_text("# a comment\n" + scene.read_text())
+    assert content_digest(load_scene(scene)) == data["scene_sha256"]
+    scene.write_text(
+        scene.read_text().replace("position: [1.9, 0.0, 0.7]", "position: [1.8, 0.0, 0.7]")
+    )
+    assert content_digest(load_scene(scene)) != data["scene_sha256"]

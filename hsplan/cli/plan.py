@@ -20,7 +20,9 @@ from hsplan.cli.output import (
     report_error,
     user_errors,
 )
+from hsplan.config.base import content_digest
 from hsplan.config.data import resolve_scene
+from hsplan.config.loading import load_scene
 from hsplan.errors import (
     GoalUnreachableError,
     HsplanError,
@@ -139,6 +141,8 @@ def plan(
                 budget=budget,
                 status=status,
                 message=str(error),
+                scene_file=str(scene_path.resolve()),
+                scene_sha256=content_digest(load_scene(scene_path)),
             )
             with user_errors():
                 _emit(failed, out, scene_path.stem, as_json)

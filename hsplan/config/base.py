@@ -19,6 +19,14 @@ PositiveFloat = Annotated[float, Field(gt=0.0, le=MAX_MAGNITUDE)]
 FileName = Annotated[str, Field(min_length=1, max_length=100, pattern=r"^[\w-][\w.-]*$")]
 
 
+def content_digest(model: BaseModel) -> str:
+    """sha256 of a validated model's content (its canonical JSON): the same for files that
+    differ only in comments, layout or key order, different for any change of a value."""
+    import hashlib
+
+    return hashlib.sha256(model.model_dump_json().encode()).hexdigest()
+
+
 class Frozen(BaseModel):
     """Immutable model that refuses unknown keys and non-finite numbers (nan, inf)."""
 

@@ -6,6 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from hsplan.config.base import content_digest
 from hsplan.interrupt import stop_on_signals
 from hsplan.planning.lazyprm import VERIFY_FACTOR
 from hsplan.planning.registry import make_planner, planner_names
@@ -32,6 +33,7 @@ def plan(
     instance = make_planner(planner, overrides)
     with stop_on_signals():  # one Ctrl-C stops every stage of the planner
         result = instance.solve(problem, budget, seed, observer)
+    result = result.model_copy(update=provenance(problem))
     if result.status is PlanStatus.SUCCESS and result.path is not None:
         path = np.asarray(result.path.waypoints)
         resolution = float(getattr(instance.params, "resolution", 0.01)) / VERIFY_FACTOR
@@ -57,6 +59,17 @@ def plan(
             }
         )
     return result
+
+
+def provenance(problem: Problem) -> dict[str, str | None]:
+    """The result fields naming what was planned: scene and robot files and content digests."""
+    robot_file = problem.robot.config_path
+    return {
+        "scene_file": str(problem.scene_path.resolve()) if problem.scene_path else None,
+        "scene_sha256": content_digest(problem.scene),
+        "robot_file": str(robot_file.resolve()) if robot_file else None,
+        "robot_sha256": content_digest(problem.robot.config),
+    }
 
 
 def _path_problem(problem: Problem, path: np.ndarray, resolution: float) -> str:

@@ -194,6 +194,13 @@ class PlanResult(Record):
     regions: RegionStats | None = None  #: region-guided planners only
     stopped_by: StopReason | None = None  #: why planning stopped (None: it never started)
     stages: list[StageReport] | None = None  #: staged planners (decoupled) only
+    #: What was planned, to rebuild it later (``hsplan replay``): the scene and robot config
+    #: files (absolute) and sha256 digests of their validated content
+    #: (:func:`hsplan.config.base.content_digest`).
+    scene_file: str | None = None
+    scene_sha256: str | None = None
+    robot_file: str | None = None
+    robot_sha256: str | None = None
     #: Base positions (n, 2) and region tags (n,) of the roadmap's vertices, for plots; not
     #: serialised.
     _vertex_xy: Any = PrivateAttr(default=None)
