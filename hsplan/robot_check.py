@@ -48,7 +48,7 @@ def check_robot(
 ) -> RobotCheck:
     """Check the robot config ``reference`` (a name or a YAML path)."""
     from hsplan.regions.reachability import load_or_build
-    from hsplan.robot.setup import footprint_radius
+    from hsplan.robot.setup import footprint_radii
 
     config, path = load_robot_config(reference)
     robot = RobotModel(config, path)
@@ -58,20 +58,17 @@ def check_robot(
         checker = CollisionChecker(robot, [])
     except RobotModelError as exc:  # rigidly attached bodies in contact
         return RobotCheck(robot.name, str(path), robot.dof, 0.0, {}, {}, {}, {}, [], [exc.message])
+    qs = {name: np.concatenate([np.zeros(3), robot.posture(name)]) for name in config.postures}
+    footprints = dict(zip(qs, footprint_radii(robot, list(qs.values())), strict=True))
     postures: dict[str, list[str]] = {}
-    footprints: dict[str, float] = {}
-    for name in config.postures:
-        q = np.concatenate([np.zeros(3), robot.posture(name)])
-        report = checker.report(q)
-        postures[name] = [f"{a} <-> {b}" for a, b in report.pairs]
-        footprints[name] = footprint_radius(robot, q)
-        if report.pairs:
+    for name, q in qs.items():
+        postures[name] = [f"{a} <-> {b}" for a, b in checker.report(q).pairs]
+        if postures[name]:
             errors.append(f"posture '{name}' is in self-collision: {', '.join(postures[name][:3])}")
-        low, high = robot.arm_lower, robot.arm_upper
         outside = [
             j.name
-            for j, v, lo, hi in zip(robot.arm_joints, q[3:], low, high, strict=True)
-            if j.kind != "continuous" and not lo - 1e-9 <= v <= hi + 1e-9
+            for j, v in zip(robot.arm_joints, q[3:], strict=True)
+            if j.kind != "continuous" and not j.lower - 1e-9 <= v <= j.upper + 1e-9
         ]
         if outside:
             errors.append(f"posture '{name}' is outside the limits of {', '.join(outside)}")
@@ -84,23 +81,19 @@ def check_robot(
         warnings.append(
             f"end-effector frame '{config.end_effector}' does not move with the arm joints"
         )
-    if errors:  # the map would be built for a robot that cannot be used as it is
-        weights = dict(zip(robot.joint_names, (float(w) for w in robot.weights), strict=True))
-        radius = float(checker.reach_radius)
-        return RobotCheck(
-            robot.name, str(path), robot.dof, radius, postures, footprints, weights, {},
-            warnings, errors,
-        )  # fmt: skip
-    reach, file, built = load_or_build(robot, cache_dir=cache_dir, progress=progress)
-    reachability = {
-        "file": str(file),
-        "built": built,
-        "build_seconds": reach.build_seconds,
-        "voxels": len(reach.keys),
-        "samples": reach.params.samples,
-        "valid_samples": reach.valid_samples,
-        "bytes": file.stat().st_size,
-    }
+    reachability: dict[str, Any] = {}
+    # With errors the map is not built: the robot cannot be used as it is.
+    if not errors:
+        reach, file, built = load_or_build(robot, cache_dir=cache_dir, progress=progress)
+        reachability = {
+            "file": str(file),
+            "built": built,
+            "build_seconds": reach.build_seconds,
+            "voxels": len(reach.keys),
+            "samples": reach.params.samples,
+            "valid_samples": reach.valid_samples,
+            "bytes": file.stat().st_size,
+        }
     weights = dict(zip(robot.joint_names, (float(w) for w in robot.weights), strict=True))
     return RobotCheck(
         robot.name,
@@ -119,9 +112,7 @@ def check_robot(
 def _end_effector_moves(robot: RobotModel, samples: int = 16) -> bool:
     """Whether the end effector's pose changes over random arm configurations."""
     rng = np.random.default_rng(0)
-    lower = np.where(robot.wraps[3:], -np.pi, robot.arm_lower)
-    upper = np.where(robot.wraps[3:], np.pi, robot.arm_upper)
     qs = np.zeros((samples, robot.dof))
-    qs[:, 3:] = rng.uniform(lower, upper, (samples, robot.dof - 3))
+    qs[:, 3:] = rng.uniform(robot.arm_lower, robot.arm_upper, (samples, robot.dof - 3))
     poses = robot.ee_poses(qs)
     return bool(np.ptp(poses.reshape(samples, -1), axis=0).max() > 1e-9)

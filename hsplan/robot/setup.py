@@ -30,7 +30,7 @@ from pydantic import ValidationError
 
 from hsplan.config.robot import BaseSpec, ModelSource, RobotConfig
 from hsplan.errors import ConfigError, RobotModelError, UnknownNameError
-from hsplan.robot.model import RobotModel, resolve_source
+from hsplan.robot.model import RobotModel
 
 Reason = Literal["adjacent", "default", "always", "never"]
 REASONS: tuple[Reason, ...] = ("adjacent", "default", "always", "never")
@@ -101,7 +101,8 @@ def draft_config(options: InitOptions, postures: dict[str, list[float]]) -> Robo
 
 def draft_robot(options: InitOptions, config_path: Path) -> RobotModel:
     """The robot of ``options`` with every pair checked (but the SRDF's, if given). Files are
-    loaded by absolute path: the config's folder need not exist yet."""
+    loaded by absolute path: the config's folder need not exist yet. Its only posture is a
+    placeholder; the default posture is :func:`default_arm`."""
     options = replace(
         options,
         urdf=_absolute(options.urdf, config_path),
@@ -126,8 +127,13 @@ def draft_robot(options: InitOptions, config_path: Path) -> RobotModel:
                 f"URDF's root link ({_urdf_root(robot.urdf_path)}); other base links are not "
                 "supported"
             )
-    zero = [_inside(0.0, lo, hi) for lo, hi in zip(robot.arm_lower, robot.arm_upper, strict=True)]
-    return RobotModel(draft_config(options, {"zero": zero}), config_path)
+    return robot
+
+
+def default_arm(robot: RobotModel) -> np.ndarray:
+    """The default posture: every arm joint at zero, clipped to its limits (as written)."""
+    limits = zip(robot.arm_lower, robot.arm_upper, strict=True)
+    return np.array([_inside(0.0, lo, hi) for lo, hi in limits])
 
 
 def _absolute(source: ModelSource, config_path: Path) -> ModelSource:
@@ -171,7 +177,7 @@ def analyse(
     srdf_pairs = n_links * (n_links - 1) // 2 - analysed if options.srdf else 0
     adjacent = adjacent_links(robot.urdf_path, set(link_of))
     rng = np.random.default_rng(options.seed)
-    zero = np.concatenate([np.zeros(3), robot.posture("zero")])
+    zero = np.concatenate([np.zeros(3), default_arm(robot)])
     sampler = _ArmSampler(robot, rng)
     pair_links = collide.link_pairs(link_of)
     at_default = collide.links_in_collision(zero, pair_links)
@@ -237,8 +243,7 @@ class _ArmSampler:
     """Uniform arm configurations (continuous joints over [-pi, pi)), the base at the origin."""
 
     def __init__(self, robot: RobotModel, rng: np.random.Generator) -> None:
-        self.lower = np.where(robot.wraps[3:], -np.pi, robot.arm_lower)
-        self.upper = np.where(robot.wraps[3:], np.pi, robot.arm_upper)
+        self.lower, self.upper = robot.arm_lower, robot.arm_upper
         self.rng = rng
 
     def draw(self) -> np.ndarray:
@@ -256,12 +261,9 @@ class _PairCollisions:
             self.geom.addCollisionPair(pin.CollisionPair(a, b))
         self.data = self.model.createData()
         self.gdata = pin.GeometryData(self.geom)
-        arm_joints = {a.pin_id for a in robot.arm_joints}
         self.corners = [_corners(g.geometry) for g in self.geom.geometryObjects]
-        self.on_arm = [
-            _moves_with_arm(self.model, g.parentJoint, arm_joints)
-            for g in self.geom.geometryObjects
-        ]
+        # The reduced model's joints are the universe, the planar root and the arm joints.
+        self.on_arm = [g.parentJoint > 1 for g in self.geom.geometryObjects]
 
     def link_pairs(self, link_of: list[str]) -> list[tuple[str, str]]:
         """The (sorted) link pair of each geometry pair, in pinocchio's order."""
@@ -307,10 +309,11 @@ class _PairCollisions:
         return radius, float(np.mean(arm)) if arm else 0.0, lowest
 
 
-def footprint_radius(robot: RobotModel, q: np.ndarray) -> float:
+def footprint_radii(robot: RobotModel, qs: list[np.ndarray]) -> list[float]:
     """The farthest any collision geometry of the robot reaches from the base's vertical axis
-    at ``q`` [m] (its bounding boxes' corners)."""
-    return _PairCollisions(robot).footprint(q)[0]
+    at each configuration of ``qs`` [m] (its bounding boxes' corners)."""
+    collide = _PairCollisions(robot)
+    return [collide.footprint(q)[0] for q in qs]
 
 
 def init_robot(
@@ -352,14 +355,6 @@ def _corners(geometry: object) -> np.ndarray:
     )
 
 
-def _moves_with_arm(model: pin.Model, joint: int, arm_joints: set[int]) -> bool:
-    while joint > 0:
-        if joint in arm_joints:
-            return True
-        joint = int(model.parents[joint])
-    return False
-
-
 #: Refinement steps of the tucked-posture search, and its first step size [rad].
 TUCK_STEPS = 300
 TUCK_SIGMA = 0.3
@@ -388,7 +383,7 @@ def _postures(
     postures: dict[str, list[float]] = {}
     footprints: dict[str, float] = {}
     rejected: dict[str, str] = {}
-    zero = np.concatenate([np.zeros(3), robot.posture("zero")])
+    zero = np.concatenate([np.zeros(3), default_arm(robot)])
     zero_score = score(zero)
     if zero_score is None:
         rejected["zero"] = "the arm reaches below the floor"
@@ -531,10 +526,10 @@ __all__ = [
     "adjacent_links",
     "analyse",
     "config_text",
+    "default_arm",
     "draft_robot",
-    "footprint_radius",
+    "footprint_radii",
     "init_robot",
-    "resolve_source",
     "srdf_source",
     "urdf_source",
 ]
