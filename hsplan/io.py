@@ -37,21 +37,22 @@ def check_output(path: str | Path, option: str, *, create_parent: bool = False) 
     before work starts, so that a bad ``--out`` does not cost a planning run."""
     problem = output_problem(path, create_parent=create_parent)
     if problem is None and Path(path).parent.is_dir():
-        problem = _probe(_target(Path(path)).parent)
+        folder = _target(Path(path)).parent
+        try:
+            probe_folder(folder)
+        except OSError as exc:
+            problem = f"cannot create a file in {folder} ({exc.strerror or exc})"
     if problem is not None:
         raise HsplanError(f"option '{option}': cannot write {path}: {problem}")
 
 
-def _probe(folder: Path) -> str | None:
-    """Create and remove a temporary file in ``folder``: what permissions cannot tell (a
-    read-only file system, /proc)."""
-    try:
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".hsplan-probe-", suffix=".tmp")
-    except OSError as exc:
-        return f"cannot create a file in {folder} ({exc.strerror or exc})"
+def probe_folder(folder: Path) -> None:
+    """Create and remove a temporary file in ``folder`` (OSError if that fails): what
+    permissions cannot tell (a read-only file system, /proc). Its name is unique, so processes
+    probing one folder at once do not remove each other's."""
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".hsplan-probe-", suffix=".tmp")
     os.close(fd)
     Path(tmp).unlink(missing_ok=True)
-    return None
 
 
 def _target(path: Path) -> Path:

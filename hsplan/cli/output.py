@@ -69,18 +69,15 @@ def interruptible(what: str) -> Iterator[None]:
     try:
         with sigterm_interrupts():
             yield
-    except Exception as error:
+    except (KeyboardInterrupt, Exception) as error:
         if not _caused_by_interrupt(error):
             raise
-        error_console().print(f"interrupted: {what}", markup=False)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    except KeyboardInterrupt:
         error_console().print(f"interrupted: {what}", markup=False)
         raise typer.Exit(EXIT_INTERRUPTED) from None
 
 
 def _caused_by_interrupt(error: BaseException) -> bool:
-    """Whether ``error`` was raised because of a KeyboardInterrupt: a compiled kernel
+    """Whether ``error`` is, or was raised because of, a KeyboardInterrupt: a compiled kernel
     interrupted by Ctrl-C surfaces as a ``SystemError`` caused by it."""
     seen: set[int] = set()
     current: BaseException | None = error

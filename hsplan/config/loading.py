@@ -50,22 +50,24 @@ class _Source:
         return f"{self.name}:{mark.line + 1}" if self.lines and mark is not None else self.name
 
 
+_TOO_DEEP = f"lists and mappings nested more than {MAX_YAML_DEPTH} deep"
+
+
 def _check_nesting(text: str, path: _Source) -> None:
     """Refuse nesting deeper than MAX_YAML_DEPTH before the (recursive) composer sees it.
     The event parser is iterative, so this pass cannot overflow the stack."""
     depth = 0
-    too_deep = f"lists and mappings nested more than {MAX_YAML_DEPTH} deep"
     try:
         for event in yaml.parse(text, Loader=_LOADER):
             if isinstance(event, yaml.CollectionStartEvent):
                 depth += 1
                 if depth > MAX_YAML_DEPTH:
-                    raise ConfigError(too_deep, source=path.at(event.start_mark))
+                    raise ConfigError(_TOO_DEEP, source=path.at(event.start_mark))
             elif isinstance(event, yaml.CollectionEndEvent):
                 depth -= 1
     except yaml.MarkedYAMLError as exc:
         if "nesting depth" in str(exc.problem):  # libyaml's own (higher) limit
-            raise ConfigError(too_deep, source=path.at(exc.problem_mark)) from None
+            raise ConfigError(_TOO_DEEP, source=path.at(exc.problem_mark)) from None
         raise
 
 
@@ -97,7 +99,7 @@ def _check_expansion(root: yaml.Node, path: _Source) -> None:
                 what = (
                     f"more than {MAX_YAML_NODES:,} values"
                     if size[key] > MAX_YAML_NODES
-                    else f"lists and mappings nested more than {MAX_YAML_DEPTH} deep"
+                    else _TOO_DEEP
                 )
                 raise ConfigError(f"its aliases expand to {what}", source=path.at(node.start_mark))
             continue

@@ -28,7 +28,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from hsplan.errors import HsplanError
-from hsplan.io import write_atomic
+from hsplan.io import probe_folder, write_atomic
 from hsplan.limits import MAX_REACH_SAMPLES
 from hsplan.regions.grid import target_in_base
 from hsplan.robot.model import RobotModel
@@ -465,15 +465,9 @@ def read_map(path: Path, expected_fingerprint: str) -> ReachabilityMap | None:
 
 def _ensure_writable(folder: Path) -> None:
     """Create ``folder`` and write a probe file; :class:`CacheError` if it cannot be."""
-    # One probe per process: two processes building the same map at once (a bench's workers)
-    # must not remove each other's.
-    probe = folder / f".hsplan-write-test-{os.getpid()}"
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        try:
-            probe.write_bytes(b"")
-        finally:
-            probe.unlink(missing_ok=True)
+        probe_folder(folder)
     except OSError as exc:
         raise CacheError(
             f"cache folder {folder} is not writable ({exc.strerror}); pass --cache DIR or set "
