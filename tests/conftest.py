@@ -30,6 +30,22 @@ def p1_path() -> Path:
     return SCENES / "p1_table.yaml"
 
 
+@pytest.fixture(scope="session")
+def p3_replay(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """Problem 3 planned (harmonious, seed 0) to its first solution: the result file and the
+    replay page `plan --html` wrote."""
+    from hsplan.cli import app
+
+    folder = tmp_path_factory.mktemp("p3")
+    out, page = folder / "p3.json", folder / "p3.html"
+    args = ["plan", "p3_shelf", "--planner", "harmonious", "--first", "--max-samples", "20000"]
+    result = typer.testing.CliRunner().invoke(
+        app, [*args, "--out", str(out), "--html", str(page), "--quiet"]
+    )
+    assert result.exit_code == 0, result.output
+    return out, page
+
+
 # Reachability maps are cached across test sessions in the repo's pytest cache folder (a
 # fresh clone, like CI's, builds them once).
 os.environ.setdefault("HSPLAN_CACHE_DIR", str(ROOT / ".pytest_cache" / "hsplan"))

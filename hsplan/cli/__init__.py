@@ -1,7 +1,18 @@
 """The ``hsplan`` command line: one module per command group, all on one typer app."""
 
-from hsplan.cli import bench, catalog, plan, regions, robots, schema, validate
+from hsplan.cli import bench, catalog, plan, regions, replay, robots, schema, validate
 from hsplan.cli.base import app
 from hsplan.cli.main import main
 
-__all__ = ["app", "bench", "catalog", "main", "plan", "regions", "robots", "schema", "validate"]
+__all__ = [
+    "app",
+    "bench",
+    "catalog",
+    "main",
+    "plan",
+    "regions",
+    "replay",
+    "robots",
+    "schema",
+    "validate",
+]

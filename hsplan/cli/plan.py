@@ -80,6 +80,10 @@ def plan(
     plot: Annotated[
         Path | None, typer.Option(help="Also write a top-down PNG of the result.")
     ] = None,
+    html: Annotated[
+        Path | None,
+        typer.Option("--html", help="Also write a 3D replay page (as `hsplan replay`)."),
+    ] = None,
     set_: Annotated[
         list[str] | None,
         typer.Option("--set", help="Planner parameter override KEY=VALUE (repeatable)."),
@@ -117,6 +121,11 @@ def plan(
             check_output(out, "--out")
         if plot is not None:
             check_output(plot, "--plot")
+        if html is not None:
+            from hsplan.viewer.three import require_viewer
+
+            check_output(html, "--html")
+            require_viewer()
     with interruptible("stopped before a path was found; nothing written"):
         try:
             with build_progress("reachability map (first use)") as progress:
@@ -169,8 +178,17 @@ def plan(
                 from hsplan.plot import plot_plan
 
                 plot_plan(problem, result, plot)
+            if html is not None and result.path is None:
+                error_console().print(
+                    f"no path: the replay page {html} is not written", markup=False
+                )
+                html = None
+            elif html is not None:
+                from hsplan.viewer.replay import write_replay
+
+                write_replay(problem, result, html)
     if not (as_json or quiet):
-        _print_plan(result, target, plot)
+        _print_plan(result, target, plot, html)
     raise typer.Exit(result.status.exit_code)
 
 
@@ -188,7 +206,7 @@ def _emit(result: Any, out: Path | None, scene_name: str, as_json: bool) -> Path
     return target
 
 
-def _print_plan(result: Any, target: Path, plot: Path | None) -> None:
+def _print_plan(result: Any, target: Path, plot: Path | None, html: Path | None) -> None:
     out = console()
     c = result.counters
     out.print(
@@ -246,7 +264,8 @@ def _print_plan(result: Any, target: Path, plot: Path | None) -> None:
             f"vertices R_m {r.vertices_manipulation}, R_b {r.vertices_base}; {c.goals} goals",
             markup=False,
         )
-    out.print(f"  result: {target}" + (f", plot: {plot}" if plot else ""), markup=False)
+    written = f"  result: {target}" + (f", plot: {plot}" if plot else "")
+    out.print(written + (f", replay: {html}" if html else ""), markup=False)
 
 
 @app.command()

@@ -60,6 +60,12 @@ def regions(
     plot: Annotated[
         Path | None, typer.Option(help="Also write a top-down PNG (the paper's Fig. 2).")
     ] = None,
+    html: Annotated[
+        Path | None,
+        typer.Option(
+            "--html", help="Also write a 3D page: R_m cells as translucent boxes, the GVG."
+        ),
+    ] = None,
     seed: Annotated[
         int,
         typer.Option(min=0, max=MAX_SEED, help="Seed of goal resolution and region probes."),
@@ -127,6 +133,11 @@ def regions(
             check_output(out.with_suffix(".json"), "--out")
         if plot is not None:
             check_output(plot, "--plot")
+        if html is not None:
+            from hsplan.viewer.three import require_viewer
+
+            check_output(html, "--html")
+            require_viewer()
         with build_progress("reachability map") as progress:
             problem = load_problem(scene_path, seed=seed, cache_dir=cache, progress=progress)
         reach, _, _ = load_or_build(problem.robot, cache_dir=cache)
@@ -140,6 +151,10 @@ def regions(
             from hsplan.plot import plot_regions
 
             plot_regions(problem, result, plot)
+        if html is not None:
+            from hsplan.viewer.replay import write_regions
+
+            write_regions(problem, result, html)
     if as_json:
         print_json(summary)
         return
@@ -160,6 +175,8 @@ def regions(
     timings = ", ".join(f"{k} {v * 1000:.0f} ms" for k, v in result.timings.items())
     console().print(f"time: {timings}", markup=False)
     console().print(
-        f"grid: {grid_file}, summary: {summary_file}" + (f", plot: {plot}" if plot else ""),
+        f"grid: {grid_file}, summary: {summary_file}"
+        + (f", plot: {plot}" if plot else "")
+        + (f", page: {html}" if html else ""),
         markup=False,
     )

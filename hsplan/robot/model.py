@@ -134,6 +134,8 @@ class RobotModel:
         keep = {"root_joint", *config.arm_joints}
         lock = [j for j in range(1, full.njoints) if full.names[j] not in keep]
         model, geom = pin.buildReducedModel(full, geom, lock, q_ref)
+        # What visual_model() needs to reduce the visual geometry the same way.
+        self._reduction = (full, lock, q_ref, package_dirs)
         self.pin_model: pin.Model = model
         self.pin_data: pin.Data = model.createData()
         self.geom_model: pin.GeometryModel = geom
@@ -189,6 +191,22 @@ class RobotModel:
                 ) from None
         self._disable_extra_pairs(config.disable_collisions)
         self.weights = self._metric_weights()
+
+    def visual_model(self) -> pin.GeometryModel:
+        """The URDF's visual geometry (meshes loaded) on the reduced model, for viewers: the
+        locked links sit where the locked joints put them."""
+        full, lock, q_ref, package_dirs = self._reduction
+        try:
+            visual = pin.buildGeomFromUrdf(
+                full, str(self.urdf_path), pin.GeometryType.VISUAL, package_dirs=package_dirs
+            )
+        except (ValueError, RuntimeError) as exc:
+            raise RobotModelError(
+                f"cannot load the visual geometry of {self.urdf_path}: {exc}",
+                source=self.config_path,
+            ) from None
+        _, reduced = pin.buildReducedModel(full, visual, lock, q_ref)
+        return reduced
 
     # --- configuration ---------------------------------------------------------------------
 

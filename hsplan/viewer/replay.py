@@ -1,0 +1,506 @@
+"""3D replays of planning results, and scenes with their manipulation regions, as pages.
+
+A replay shows the floor, the obstacles, the target pose as a frame, the robot's visual
+meshes and the path as an animation (meshcat's play / pause / reset / time controls), with
+the base trace and the end effector's trace drawn as lines. The page is one HTML file with
+everything inlined (:mod:`hsplan.viewer.three`): no server runs, no network is needed.
+
+Timing: each path segment takes as long as its slowest coordinate needs at
+:data:`BASE_SPEED`, :data:`TURN_SPEED` and :data:`JOINT_SPEED` (URDF velocity limits where
+lower); the animation has one frame per interpolated state at ``fps``, from the start to the
+goal. The robot is one object: a group per reduced-model joint holding that joint's meshes
+(shared where a mesh repeats), animated by two tracks (position, quaternion) per joint.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import coal
+import numpy as np
+from pydantic import ValidationError
+
+from hsplan.config.base import content_digest
+from hsplan.config.data import bundled_scenes
+from hsplan.config.loading import load_robot_config, load_scene
+from hsplan.config.scene import Scene
+from hsplan.errors import ConfigError, HsplanError
+from hsplan.io import not_a_file, write_atomic
+from hsplan.limits import MAX_FILE_BYTES
+from hsplan.planning.result import PlanResult
+from hsplan.robot.metric import difference, wrap_angle
+from hsplan.robot.model import RobotModel
+from hsplan.viewer.meshes import (
+    DECIMATION_CELL,
+    TriangleMesh,
+    decimate,
+    is_mesh,
+    merged_boxes,
+    mesh_of,
+    vertex_normals,
+)
+from hsplan.viewer.three import (
+    Y_TO_Z,
+    Camera,
+    Document,
+    ObjectTree,
+    box_geometry,
+    buffer_geometry,
+    cylinder_geometry,
+    sphere_geometry,
+)
+from hsplan.world.shapes import build_shape
+
+if TYPE_CHECKING:
+    from hsplan.problem import Problem
+    from hsplan.regions.regions import ManipulationRegions
+
+BASE_SPEED = 0.5  #: [m/s] of the base in the replay
+TURN_SPEED = 1.0  #: [rad/s] of the base heading
+JOINT_SPEED = 1.0  #: [rad/s] of revolute arm joints, [m/s] / 10 of prismatic ones
+DEFAULT_FPS = 30
+MAX_FPS = 240
+#: Longest replay [s]: a path longer than this plays faster (its caption says so).
+MAX_DURATION = 600.0
+
+OBSTACLE_COLOR = (0.66, 0.56, 0.45)
+FLOOR_COLOR = (0.86, 0.86, 0.84)
+TRACE_COLOR = (0.12, 0.35, 0.85)
+EE_TRACE_COLOR = (0.95, 0.55, 0.1)
+#: R_m cells: reachability only, narrow passage only, both (as ``hsplan regions --plot``).
+REGION_COLORS = ((0.25, 0.45, 0.95), (0.9, 0.25, 0.2), (0.6, 0.3, 0.75))
+
+
+@dataclass(frozen=True)
+class View:
+    """What a page shows besides the path: the scene and the robot."""
+
+    scene: Scene
+    scene_path: Path | None
+    robot: RobotModel
+
+    @classmethod
+    def of(cls, problem: Problem) -> View:
+        return cls(problem.scene, problem.scene_path, problem.robot)
+
+    @property
+    def target(self) -> np.ndarray:
+        """p_goal, 4x4 in the world frame."""
+        pose = np.eye(4)
+        pose[:3, :3] = self.scene.goal.orientation.matrix()
+        pose[:3, 3] = self.scene.goal.position
+        return pose
+
+
+@dataclass(frozen=True)
+class Page:
+    """A replay page and what it holds."""
+
+    text: str  #: the HTML
+    frames: int  #: animation frames
+    duration: float  #: [s] of animation
+    triangles: int  #: robot mesh triangles after decimation
+
+    @property
+    def bytes(self) -> int:
+        return len(self.text.encode())
+
+
+# --- timing -----------------------------------------------------------------------------------
+
+
+def joint_speeds(robot: RobotModel) -> np.ndarray:
+    """Replay speed of every coordinate: base x, y [m/s], heading [rad/s], arm joints."""
+    speeds = [BASE_SPEED, BASE_SPEED, TURN_SPEED]
+    limits = np.asarray(robot.pin_model.velocityLimit, dtype=float)
+    for joint in robot.arm_joints:
+        nominal = JOINT_SPEED / 10 if joint.kind == "prismatic" else JOINT_SPEED
+        limit = limits[robot.pin_model.joints[joint.pin_id].idx_v]
+        speeds.append(min(nominal, limit) if 0 < limit < math.inf else nominal)
+    return np.asarray(speeds)
+
+
+def replay_states(path: np.ndarray, robot: RobotModel, fps: float) -> tuple[np.ndarray, float]:
+    """The animation's states (k, dof), one per frame at ``fps`` from the first waypoint to
+    the last (the last frame may be nearer its predecessor), and the time scale: how many
+    times faster than :func:`joint_speeds` the replay plays (1 unless the path would take
+    more than :data:`MAX_DURATION`)."""
+    path = np.asarray(path, dtype=float)
+    wraps = robot.wraps
+    deltas = difference(path[:-1], path[1:], wraps)
+    segment = np.max(np.abs(deltas) / joint_speeds(robot), axis=1)
+    total = float(segment.sum())
+    scale = max(1.0, total / MAX_DURATION)
+    segment = segment / scale
+    total = max(total / scale, 1.0 / fps)
+    frames = max(1, math.ceil(total * fps - 1e-9))
+    times = np.minimum(np.arange(frames + 1) / fps, total)
+    ends = np.cumsum(segment)
+    index = np.minimum(np.searchsorted(ends, times, side="right"), len(segment) - 1)
+    begin = ends[index] - segment[index]
+    fraction = np.where(segment[index] > 0, (times - begin) / np.maximum(segment[index], 1e-12), 1)
+    states = path[index] + np.clip(fraction, 0.0, 1.0)[:, None] * deltas[index]
+    states = np.where(wraps, wrap_angle(states), states)
+    states[0], states[-1] = path[0], path[-1]
+    return states, scale
+
+
+# --- what is drawn ----------------------------------------------------------------------------
+
+
+def _primitive(tree: ObjectTree, geometry: object) -> list[tuple[str, np.ndarray]]:
+    """three.js geometries (uuid, matrix in the shape frame) for a coal primitive."""
+    if isinstance(geometry, coal.Box):
+        size = tuple(float(2 * h) for h in geometry.halfSide)
+        return [(tree.geometry(("box", size), lambda: box_geometry(size)), np.eye(4))]
+    if isinstance(geometry, coal.Sphere):
+        r = float(geometry.radius)
+        return [(tree.geometry(("sphere", r), lambda: sphere_geometry(r)), np.eye(4))]
+    if isinstance(geometry, coal.Cylinder | coal.Capsule):
+        r, half = float(geometry.radius), float(geometry.halfLength)
+        parts = [(tree.geometry(("cyl", r, half), lambda: cylinder_geometry(r, 2 * half)), Y_TO_Z)]
+        if isinstance(geometry, coal.Capsule):
+            cap = tree.geometry(("sphere", r), lambda: sphere_geometry(r))
+            for z in (-half, half):
+                end = np.eye(4)
+                end[2, 3] = z
+                parts.append((cap, end))
+        return parts
+    return []
+
+
+def _mesh_geometry(mesh: TriangleMesh) -> dict[str, Any]:
+    return buffer_geometry(mesh.vertices, mesh.triangles, normals=vertex_normals(mesh))
+
+
+class RobotDrawing:
+    """The robot's visual meshes as one object: a group per joint (see the module)."""
+
+    def __init__(self, doc: Document, robot: RobotModel, cell: float = DECIMATION_CELL) -> None:
+        self.robot = robot
+        self.tree = doc.tree()
+        self.triangles = 0
+        self.skipped: list[str] = []
+        visual = robot.visual_model()
+        children: dict[int, list[dict[str, Any]]] = {}
+        for obj in visual.geometryObjects:
+            placement = np.asarray(obj.placement.homogeneous)
+            material = self.tree.material(obj.meshColor[:3], float(obj.meshColor[3]))
+            parts = _primitive(self.tree, obj.geometry)
+            if not parts:
+                if not is_mesh(obj.geometry):
+                    self.skipped.append(obj.name)
+                    continue
+                key = ("mesh", obj.meshPath, tuple(np.round(obj.meshScale, 6)))
+                make = partial(self._mesh, obj.geometry, cell)
+                parts = [(self.tree.geometry(key, make), np.eye(4))]
+            nodes = [self.tree.mesh(uuid, material, placement @ local) for uuid, local in parts]
+            children.setdefault(int(obj.parentJoint), []).extend(nodes)
+        self.joints = sorted(children)
+        self._children = children
+
+    def _mesh(self, geometry: coal.BVHModelBase, cell: float) -> dict[str, Any]:
+        mesh = decimate(mesh_of(geometry), cell)
+        self.triangles += len(mesh)
+        return _mesh_geometry(mesh)
+
+    def add(self, doc: Document, q: np.ndarray, path: str = "robot") -> None:
+        """The robot at configuration ``q``."""
+        placements = self.robot.joint_placements(np.asarray(q)[None])[0]
+        groups = [
+            self.tree.group(self._children[j], _joint_node(j), placements[j]) for j in self.joints
+        ]
+        doc.set_object(path, self.tree, self.tree.group(groups, "robot"))
+
+    def animate(self, doc: Document, states: np.ndarray, fps: float, path: str = "robot") -> None:
+        """Tracks moving every joint group through ``states``, one frame each."""
+        placements = self.robot.joint_placements(states)
+        times = np.arange(len(states), dtype=float)
+        tracks = []
+        for j in self.joints:
+            poses = placements[:, j]
+            tracks.append(
+                {
+                    "name": f"{_joint_node(j)}.position",
+                    "type": "vector3",
+                    "times": times,
+                    "values": poses[:, :3, 3],
+                }
+            )
+            tracks.append(
+                {
+                    "name": f"{_joint_node(j)}.quaternion",
+                    "type": "quaternion",
+                    "times": times,
+                    "values": _quaternions(poses[:, :3, :3]),
+                }
+            )
+        doc.set_animation(path, tracks, fps)
+
+
+def _joint_node(joint: int) -> str:
+    return f"joint{joint}"
+
+
+def _quaternions(rotations: np.ndarray) -> np.ndarray:
+    """Unit quaternions (k, 4) as three.js orders them (x, y, z, w), sign-continuous."""
+    from scipy.spatial.transform import Rotation
+
+    quats = Rotation.from_matrix(rotations).as_quat()  # (x, y, z, w)
+    for k in range(1, len(quats)):
+        if np.dot(quats[k], quats[k - 1]) < 0:
+            quats[k] = -quats[k]
+    return quats
+
+
+def _add_world(doc: Document, view: View) -> Camera:
+    """Floor, obstacles and the target frame; the camera that frames the workspace."""
+    ws = view.scene.workspace
+    tree = doc.tree()
+    size = (ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], 0.01)
+    floor = np.eye(4)
+    floor[:3, 3] = (0.5 * (ws.x[0] + ws.x[1]), 0.5 * (ws.y[0] + ws.y[1]), -0.006)
+    nodes = [
+        tree.mesh(
+            tree.geometry("floor", lambda: box_geometry(size)),
+            tree.material(FLOOR_COLOR, kind="MeshLambertMaterial"),
+            floor,
+        )
+    ]
+    doc.set_object("floor", tree, tree.group(nodes, "floor"))
+
+    tree = doc.tree()
+    material = tree.material(OBSTACLE_COLOR)
+    scene_dir = view.scene_path.parent if view.scene_path else None
+    nodes = []
+    for obstacle in view.scene.obstacles:
+        shape = build_shape(obstacle, scene_dir, view.scene_path)
+        parts = _primitive(tree, shape.geometry)
+        if not parts and is_mesh(shape.geometry):
+            make = partial(_mesh_geometry, mesh_of(shape.geometry))
+            parts = [(tree.geometry(("obstacle", obstacle.name), make), np.eye(4))]
+        group = [tree.mesh(uuid, material, local) for uuid, local in parts]
+        node = tree.group(group, matrix=shape.pose)
+        node["name"] = obstacle.name
+        nodes.append(node)
+    doc.set_object("obstacles", tree, tree.group(nodes, "obstacles"))
+
+    tree = doc.tree()
+    axes = []
+    arrow = tree.geometry("arrow", lambda: cylinder_geometry(0.008, 0.15))
+    for axis, color in enumerate(((0.9, 0.1, 0.1), (0.1, 0.75, 0.1), (0.1, 0.2, 0.9))):
+        local = np.eye(4)
+        # The cylinder's axis (y in three.js) along x, y or z of the target frame.
+        turn = {0: np.array([[0, 1, 0], [-1, 0, 0], [0, 0, 1.0]]), 1: np.eye(3), 2: Y_TO_Z[:3, :3]}
+        local[:3, :3] = turn[axis]
+        local[axis, 3] = 0.075
+        axes.append(tree.mesh(arrow, tree.material(color), local))
+    doc.set_object("target", tree, tree.group(axes, "target", view.target))
+
+    centre = np.array([0.5 * (ws.x[0] + ws.x[1]), 0.5 * (ws.y[0] + ws.y[1]), 0.4])
+    extent = max(size[0], size[1])
+    eye = centre + extent * np.array([-0.1, -0.7, 0.55])
+    return Camera(
+        tuple(float(v) for v in eye),  # type: ignore[arg-type]
+        tuple(float(v) for v in centre),  # type: ignore[arg-type]
+        far=float(max(100.0, 4 * extent)),
+    )
+
+
+def _add_line(doc: Document, path: str, points: np.ndarray, color: tuple[float, ...]) -> None:
+    tree = doc.tree()
+    geometry = tree.geometry(path, lambda: buffer_geometry(points))
+    material = tree.material(color, kind="LineBasicMaterial")
+    doc.set_object(path, tree, tree.mesh(geometry, material, kind="Line"))
+
+
+# --- pages ------------------------------------------------------------------------------------
+
+
+def replay_page(view: View, result: PlanResult, fps: float = DEFAULT_FPS) -> Page:
+    """The page replaying ``result``'s path."""
+    if result.path is None or len(result.path.waypoints) < 2:
+        raise HsplanError(
+            f"the result of {result.scene} / {result.planner} (status {result.status.value}) "
+            "holds no path to replay"
+        )
+    path = _checked_path(result, view.robot)
+    doc = Document()
+    camera = _add_world(doc, view)
+    states, scale = replay_states(path, view.robot, fps)
+    robot = RobotDrawing(doc, view.robot)
+    robot.add(doc, states[0])
+    base = np.column_stack([states[:, :2], np.full(len(states), 0.01)])
+    _add_line(doc, "trace/base", base, TRACE_COLOR)
+    _add_line(doc, "trace/end_effector", view.robot.ee_poses(states)[:, :3, 3], EE_TRACE_COLOR)
+    robot.animate(doc, states, fps)
+    duration = (len(states) - 1) / fps
+    cost = f", cost {result.final_cost:.3f}" if result.final_cost is not None else ""
+    faster = f" ({scale:.1f}x speed)" if scale > 1 else ""
+    caption = (
+        f"<b>{html.escape(result.scene)}</b> / {html.escape(result.planner)} / seed "
+        f"{result.seed}: {result.status.value}{cost}; {len(path)} waypoints, "
+        f"{duration:.1f} s at {fps:g} fps{faster}. Blue: base trace; orange: end effector. "
+        "Controls: Open Controls, Animations."
+    )
+    title = f"hsplan replay: {result.scene} / {result.planner} / seed {result.seed}"
+    return Page(doc.html(title, camera, caption), len(states), duration, robot.triangles)
+
+
+def _checked_path(result: PlanResult, robot: RobotModel) -> np.ndarray:
+    assert result.path is not None
+    names = list(robot.joint_names)
+    if list(result.path.joint_names) != names:
+        raise HsplanError(
+            f"the result's path has joints {', '.join(result.path.joint_names)}; robot "
+            f"{robot.name} has {', '.join(names)}"
+        )
+    path = np.asarray(result.path.waypoints, dtype=float)
+    if path.ndim != 2 or path.shape[1] != len(names) or not np.all(np.isfinite(path)):
+        raise HsplanError(f"the result's waypoints are not finite rows of {len(names)} values")
+    return path
+
+
+def regions_page(view: View, regions: ManipulationRegions, start: np.ndarray) -> str:
+    """The scene with R_m as translucent boxes: one per base cell where some heading is in
+    R_m, as tall as the share of headings that are, coloured by why (reachability, narrow
+    passage, both); the GVG at the floor and the robot at its start."""
+    from hsplan.regions.regions import NARROW, REACHABLE
+
+    doc = Document()
+    camera = _add_world(doc, view)
+    RobotDrawing(doc, view.robot).add(doc, start)
+    labels = regions.labels
+    share = np.asarray(labels > 0).mean(axis=2)
+    reach: np.ndarray = np.any((labels & REACHABLE) > 0, axis=2)
+    narrow: np.ndarray = np.any((labels & NARROW) > 0, axis=2)
+    ix, iy = np.nonzero(share > 0)
+    grid = regions.grid
+    if len(ix):
+        kind = np.where(reach[ix, iy] & narrow[ix, iy], 2, np.where(narrow[ix, iy], 1, 0))
+        colors = np.asarray(REGION_COLORS)[kind]
+        low = np.column_stack(
+            [grid.x0 + ix * grid.resolution, grid.y0 + iy * grid.resolution, np.zeros(len(ix))]
+        )
+        height = 0.02 + 0.3 * share[ix, iy]
+        high = low + np.column_stack([np.full((len(ix), 2), grid.resolution), height])
+        positions, normals, vertex_colors, triangles = merged_boxes(low, high, colors)
+        tree = doc.tree()
+        geometry = tree.geometry(
+            "cells",
+            lambda: buffer_geometry(positions, triangles, normals=normals, colors=vertex_colors),
+        )
+        material = tree.material(
+            (1.0, 1.0, 1.0), 0.45, kind="MeshLambertMaterial", vertex_colors=True
+        )
+        doc.set_object("regions/cells", tree, tree.mesh(geometry, material))
+    for k, edge in enumerate(regions.gvg_edges):
+        points = regions.gvg_points[edge]
+        _add_line(
+            doc,
+            f"regions/gvg/edge{k}",
+            np.column_stack([points, np.full(len(points), 0.015)]),
+            (0.1, 0.1, 0.1),
+        )
+    cells = int((share > 0).sum())
+    caption = (
+        f"<b>{html.escape(view.scene.name)}</b>: manipulation regions R_m on "
+        f"{cells} of {share.size} base cells ({grid.resolution:g} m). Height: share of headings in "
+        "R_m; blue: reachability, red: narrow passage, purple: both; black: GVG."
+    )
+    return doc.html(f"hsplan regions: {view.scene.name}", camera, caption)
+
+
+# --- replaying a result file ------------------------------------------------------------------
+
+
+def load_result(file: Path) -> PlanResult:
+    """A result file written by ``hsplan plan`` (or ``bench``), validated."""
+    if not file.is_file():
+        raise ConfigError(f"result file {file} {not_a_file(file)}")
+    if file.stat().st_size > 20 * MAX_FILE_BYTES:
+        raise ConfigError(f"result file {file} is larger than {20 * MAX_FILE_BYTES} bytes")
+    try:
+        return PlanResult.model_validate_json(file.read_bytes())
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "top level"
+        raise ConfigError(
+            f"not a result file of hsplan plan ({exc.error_count()} problems; first at "
+            f"'{where}': {first['msg']})",
+            source=file,
+        ) from None
+
+
+def view_of(result: PlanResult, scene: Path | None = None) -> View:
+    """The scene and robot ``result`` was planned on, rebuilt from ``scene`` or from the file
+    the result names (where that file is gone, a bundled scene of the result's scene name:
+    results travel between machines), each checked against the result's digests: a scene or
+    robot that changed since planning is refused."""
+    named = Path(result.scene_file) if result.scene_file else None
+    if scene is not None:
+        if not scene.is_file():
+            raise ConfigError(f"option '--scene': scene file {scene} {not_a_file(scene)}")
+        candidate = scene
+    elif named is not None and named.is_file():
+        candidate = named
+    elif result.scene in bundled_scenes():
+        candidate = bundled_scenes()[result.scene]
+    else:
+        where = f"names {named}, which is not there" if named else "names no scene file"
+        raise ConfigError(f"the result {where}; give the scene with --scene")
+    loaded = load_scene(candidate)
+    digest = content_digest(loaded)
+    if result.scene_sha256 is not None and digest != result.scene_sha256:
+        raise ConfigError(
+            f"the scene changed since it was planned: {candidate} has sha256 {digest[:12]}, "
+            f"the result was planned on {result.scene_sha256[:12]}; replay it with the scene "
+            "as planned (--scene)"
+        )
+    return _with_robot(result, loaded, candidate)
+
+
+def _with_robot(result: PlanResult, scene: Scene, scene_path: Path) -> View:
+    config, robot_path = load_robot_config(
+        scene.robot, relative_to=scene_path.parent, source=scene_path
+    )
+    digest = content_digest(config)
+    if result.robot_sha256 is not None and digest != result.robot_sha256:
+        raise ConfigError(
+            f"the robot changed since it was planned: {robot_path} has sha256 {digest[:12]}, "
+            f"the result was planned with {result.robot_sha256[:12]}"
+        )
+    return View(scene, scene_path, RobotModel(config, robot_path))
+
+
+def write_replay(problem: Problem, result: PlanResult, out: Path, fps: float = DEFAULT_FPS) -> Page:
+    """``hsplan plan --html``: the page replaying the run just made."""
+    page = replay_page(View.of(problem), result, fps)
+    write_atomic(out, page.text)
+    return page
+
+
+def write_regions(problem: Problem, regions: ManipulationRegions, out: Path) -> Path:
+    """``hsplan regions --html``: the scene with R_m, the GVG and the robot at its start."""
+    return write_atomic(out, regions_page(View.of(problem), regions, problem.start))
+
+
+def replay(
+    result_file: Path, out: Path, *, scene: Path | None = None, fps: float = DEFAULT_FPS
+) -> Page:
+    """``hsplan replay``: the page replaying a result file, written to ``out``."""
+    result = load_result(result_file)
+    if result.path is None:
+        raise HsplanError(
+            f"the result of {result.scene} / {result.planner} (status {result.status.value}) "
+            "holds no path to replay",
+            source=result_file,
+        )
+    page = replay_page(view_of(result, scene), result, fps)
+    write_atomic(out, page.text)
+    return page

@@ -1,0 +1,363 @@
+"""3D replays: `hsplan replay`, `plan --html`, `regions --html` (pages read back, no browser)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from hsplan.cli import app
+from hsplan.config.data import bundled_scenes
+from hsplan.robot.metric import difference
+from hsplan.robot.model import RobotModel
+from hsplan.viewer.meshes import TriangleMesh, decimate, merged_boxes
+from hsplan.viewer.replay import BASE_SPEED, JOINT_SPEED, TURN_SPEED, replay_states
+from hsplan.viewer.three import read_commands
+
+from .conftest import SCENES
+
+runner = CliRunner()
+
+
+def _animation(page: str) -> dict[str, Any]:
+    (command,) = [c for c in read_commands(page) if c["type"] == "set_animation"]
+    (animation,) = command["animations"]
+    return dict(animation["clip"])
+
+
+def _tracks(page: str) -> dict[str, dict[str, Any]]:
+    return {t["name"]: t for t in _animation(page)["tracks"]}
+
+
+def test_one_frame_per_interpolated_state_from_start_to_goal(
+    p3_replay: tuple[Path, Path], pr2: RobotModel, tmp_path: Path
+) -> None:
+    out, _ = p3_replay
+    path = np.asarray(json.loads(out.read_text())["path"]["waypoints"])
+    # The duration, independently: each segment as long as its slowest coordinate needs.
+    speeds = np.array(
+        [BASE_SPEED, BASE_SPEED, TURN_SPEED]
+        + [
+            min(
+                JOINT_SPEED,
+                float(pr2.pin_model.velocityLimit[pr2.pin_model.joints[j.pin_id].idx_v]),
+            )
+            for j in pr2.arm_joints
+        ]
+    )
+    deltas = np.abs(difference(path[:-1], path[1:], pr2.wraps))
+    duration = float(np.max(deltas / speeds, axis=1).sum())
+    for fps in (10, 30):
+        page = tmp_path / f"{fps}.html"
+        result = runner.invoke(app, ["replay", str(out), "--html", str(page), "--fps", str(fps)])
+        assert result.exit_code == 0, result.output
+        text = page.read_text()
+        clip = _animation(text)
+        assert clip["fps"] == fps
+        frames = math.ceil(duration * fps - 1e-9) + 1
+        tracks = _tracks(text)
+        # Two tracks (position, quaternion) per reduced-model joint that carries meshes.
+        assert len(tracks) == 2 * (len(pr2.arm_joints) + 1)
+        for track in tracks.values():
+            assert np.array_equal(track["times"], np.arange(frames, dtype=np.float32))
+        # First frame at the start, last at the goal: the joints' world placements.
+        placements = pr2.joint_placements(path[[0, -1]])
+        for j in range(1, pr2.pin_model.njoints):
+            position = tracks[f"joint{j}.position"]["values"].reshape(-1, 3)
+            assert len(position) == frames
+            assert np.allclose(position[0], placements[0, j, :3, 3], atol=1e-5)
+            assert np.allclose(position[-1], placements[1, j, :3, 3], atol=1e-5)
+        states, scale = replay_states(path, pr2, fps)
+        assert scale == 1.0 and len(states) == frames
+        assert np.array_equal(states[0], path[0]) and np.array_equal(states[-1], path[-1])
+        # The interpolation stays on the path: every state lies on one of its segments.
+        steps = np.abs(difference(states[:-1], states[1:], pr2.wraps))
+        assert np.all(np.max(steps / speeds, axis=1) <= 1.0 / fps + 1e-9)
+
+
+def test_replay_rebuilds_what_plan_showed(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
+    """Without --scene, from the files the result names: the very page `plan --html` wrote."""
+    out, page = p3_replay
+    again = tmp_path / "again.html"
+    result = runner.invoke(app, ["replay", str(out), "--html", str(again)])
+    assert result.exit_code == 0, result.output
+    assert "frames" in result.output and "MB" in result.output
+    assert again.read_bytes() == page.read_bytes()
+
+
+def test_the_page_is_self_contained(p3_replay: tuple[Path, Path]) -> None:
+    _, page = p3_replay
+    text = page.read_text()
+    # No resource is fetched: the markup (scripts aside) has no src or href attribute and no
+    # CSS url() or @import; the page's own script fetches nothing; the only URL anywhere is
+    # the XHTML namespace name the viewer passes to createElementNS, and the websocket of
+    # the viewer's connect(), which a static page never calls.
+    markup = re.sub(r"<script>.*?</script>", "", text, flags=re.DOTALL)
+    assert not re.search(r"\b(src|href)\s*=", markup, re.IGNORECASE)
+    assert "url(" not in markup and "@import" not in markup
+    own = text[text.rindex("<script>") :]
+    assert "fetch(" not in own and "XMLHttpRequest" not in own
+    urls = set(re.findall(r"""(?:https?|wss?|ftp)://[^\s"'`)<>]*""", text))
+    assert urls <= {"http://www.w3.org/1999/xhtml", "ws://${location.host}"}, urls
+    assert "connect(" not in own
+    commands = read_commands(text)
+    kinds = [(c["type"], c.get("path", "")) for c in commands]
+    for path in ("floor", "obstacles", "target", "robot", "trace/base", "trace/end_effector"):
+        assert ("set_object", f"/meshcat/{path}") in kinds
+    obstacles = next(c for c in commands if c.get("path") == "/meshcat/obstacles")
+    names = {node["name"] for node in obstacles["object"]["object"]["children"]}
+    assert {"shelf_board3", "bottle", "books_left"} <= names
+    # Small enough to mail (the PR2's meshes decimated and shared).
+    assert len(text.encode()) < 3_000_000
+
+
+def test_a_result_without_a_path_is_refused(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
+    out, _ = p3_replay
+    data = json.loads(out.read_text())
+    data.update(status="TIMED_OUT", path=None, final_cost=None)
+    failed = tmp_path / "failed.json"
+    failed.write_text(json.dumps(data))
+    page = tmp_path / "x.html"
+    result = runner.invoke(app, ["replay", str(failed), "--html", str(page)])
+    assert result.exit_code == 2
+    assert "holds no path to replay" in result.stderr and "TIMED_OUT" in result.stderr
+    assert "Traceback" not in result.output and not page.exists()
+
+
+def test_a_changed_scene_or_robot_is_refused(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
+    out, _ = p3_replay
+    data = json.loads(out.read_text())
+    scene = tmp_path / "p3_moved.yaml"
+    text = (
+        (SCENES / "p3_shelf.yaml")
+        .read_text()
+        .replace("robot: pr2_right_arm", "robot: pr2_right_arm\n")
+    )
+    scene.write_text(text.replace("position: [2.0, 1.68, 0.81]", "position: [2.0, 1.66, 0.81]"))
+    page = tmp_path / "x.html"
+    # The file the result names changed since planning...
+    moved = tmp_path / "moved.json"
+    moved.write_text(json.dumps({**data, "scene_file": str(scene)}))
+    result = runner.invoke(app, ["replay", str(moved), "--html", str(page)])
+    assert result.exit_code == 2, result.output
+    assert "the scene changed since it was planned" in result.stderr
+    assert str(scene) in result.stderr
+    # ... or --scene names another scene: refused too.
+    result = runner.invoke(app, ["replay", str(out), "--scene", str(scene), "--html", str(page)])
+    assert result.exit_code == 2 and "changed since it was planned" in result.stderr
+    assert not page.exists()
+    # The same scene with other comments and layout is the scene as planned.
+    same = tmp_path / "same.yaml"
+    same.write_text("# moved here\n" + (SCENES / "p3_shelf.yaml").read_text())
+    result = runner.invoke(app, ["replay", str(out), "--scene", str(same), "--html", str(page)])
+    assert result.exit_code == 0, result.output
+    # A robot config that changed since planning.
+    robot = tmp_path / "robot.json"
+    robot.write_text(json.dumps({**data, "robot_sha256": "0" * 64}))
+    result = runner.invoke(app, ["replay", str(robot), "--html", str(page)])
+    assert result.exit_code == 2 and "the robot changed since it was planned" in result.stderr
+
+
+def test_a_result_whose_scene_is_gone(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
+    """A bundled scene is found by name when the file the result names is gone (a result
+    mailed from another machine); another scene needs --scene."""
+    out, _ = p3_replay
+    data = json.loads(out.read_text())
+    elsewhere = tmp_path / "elsewhere.json"
+    elsewhere.write_text(json.dumps({**data, "scene_file": "/nowhere/p3_shelf.yaml"}))
+    page = tmp_path / "x.html"
+    assert runner.invoke(app, ["replay", str(elsewhere), "--html", str(page)]).exit_code == 0
+    gone = tmp_path / "gone.json"
+    gone.write_text(
+        json.dumps({**data, "scene": "my_scene", "scene_file": "/nowhere/my_scene.yaml"})
+    )
+    result = runner.invoke(app, ["replay", str(gone), "--html", str(page)])
+    assert result.exit_code == 2
+    assert "/nowhere/my_scene.yaml" in result.stderr and "--scene" in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("content", "expected"),
+    [
+        ("{not json", "not a result file"),
+        ('{"scene": "x"}', "not a result file"),
+        (None, "not found"),
+    ],
+)
+def test_bad_result_files(tmp_path: Path, content: str | None, expected: str) -> None:
+    result_file = tmp_path / "r.json"
+    if content is not None:
+        result_file.write_text(content)
+    result = runner.invoke(app, ["replay", str(result_file), "--html", str(tmp_path / "x.html")])
+    assert result.exit_code == 2
+    assert expected in result.stderr and "Traceback" not in result.output
+
+
+def test_replay_options(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
+    out, _ = p3_replay
+    for args, expected in (
+        (["--fps", "0"], "--fps"),
+        (["--fps", "1000"], "--fps"),
+        (["--html", str(tmp_path)], "--html"),
+        (["--html", str(tmp_path / "missing" / "x.html")], "--html"),
+    ):
+        result = runner.invoke(app, ["replay", str(out), *args])
+        assert result.exit_code == 2, args
+        assert expected in result.output + result.stderr
+    # Without --html the page goes beside the result; --open without a display says so.
+    copy = tmp_path / "copy.json"
+    copy.write_text(out.read_text())
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    result = runner.invoke(app, ["replay", str(copy), "--open"], env=env)
+    assert result.exit_code == 0, result.output
+    assert copy.with_suffix(".html").is_file()
+    assert "no graphical browser" in result.stderr
+
+
+def test_plan_html_without_a_path_writes_no_page(tmp_path: Path) -> None:
+    page = tmp_path / "p.html"
+    result = runner.invoke(
+        app,
+        [
+            "plan",
+            "p6_narrow_passage",
+            "--max-samples",
+            "1",
+            "--out",
+            str(tmp_path / "r.json"),
+            "--html",
+            str(page),
+        ],
+    )
+    assert result.exit_code == 1, result.output
+    assert "no path" in result.stderr and not page.exists()
+
+
+def test_regions_html(tmp_path: Path) -> None:
+    page, grid = tmp_path / "r.html", tmp_path / "r.npz"
+    result = runner.invoke(app, ["regions", "p3_shelf", "--out", str(grid), "--html", str(page)])
+    assert result.exit_code == 0, result.output
+    labels = np.load(grid)["labels"]
+    columns = int(np.any(labels > 0, axis=2).sum())
+    commands = read_commands(page.read_text())
+    (cells,) = [c for c in commands if c.get("path") == "/meshcat/regions/cells"]
+    (geometry,) = cells["object"]["geometries"]
+    positions = geometry["data"]["attributes"]["position"]["array"]
+    # One box (5 faces, 20 corners) per base cell with some heading in R_m.
+    assert columns > 0 and len(positions) == 3 * 20 * columns
+    material = cells["object"]["materials"][0]
+    assert material["transparent"] and material["opacity"] < 1
+    assert any(c.get("path", "").startswith("/meshcat/regions/gvg/") for c in commands)
+    assert any(c.get("path") == "/meshcat/robot" for c in commands)
+
+
+def test_decimation_keeps_the_shape() -> None:
+    # A finely tessellated unit sphere: 20,000 triangles.
+    u, v = np.meshgrid(np.linspace(0, np.pi, 101), np.linspace(0, 2 * np.pi, 101), indexing="ij")
+    vertices = np.stack([np.sin(u) * np.cos(v), np.sin(u) * np.sin(v), np.cos(u)], -1).reshape(
+        -1, 3
+    )
+    quads = [
+        (i * 101 + j, i * 101 + j + 1, (i + 1) * 101 + j + 1, (i + 1) * 101 + j)
+        for i in range(100)
+        for j in range(100)
+    ]
+    triangles = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    mesh = TriangleMesh(vertices, triangles)
+    small = decimate(mesh, 0.1)
+    assert len(small) < len(mesh) / 4
+    # Every vertex stays within a cell of the surface, and the bounds within a cell too.
+    assert np.allclose(np.linalg.norm(small.vertices, axis=1), 1.0, atol=0.1 * math.sqrt(3))
+    assert np.allclose(small.vertices.min(0), -1, atol=0.1) and np.allclose(
+        small.vertices.max(0), 1, atol=0.1
+    )
+    assert small.triangles.max() < len(small.vertices)
+    a, b, c = small.triangles.T
+    assert np.all((a != b) & (b != c) & (a != c))
+    assert len(np.unique(np.sort(small.triangles, axis=1), axis=0)) == len(small)
+    assert decimate(mesh, 0.0) is mesh
+
+
+def test_merged_boxes() -> None:
+    low = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 0.0]])
+    high = low + np.array([0.1, 0.1, 0.5])
+    colors = np.array([[1.0, 0, 0], [0, 0, 1.0]])
+    positions, normals, vertex_colors, triangles = merged_boxes(low, high, colors)
+    assert positions.shape == (40, 3) and triangles.shape == (20, 3)
+    assert np.allclose(positions[:20].min(0), low[0]) and np.allclose(
+        positions[20:].max(0), high[1]
+    )
+    assert np.array_equal(vertex_colors[20:], np.repeat(colors[1:], 20, axis=0))
+    # Outward normals: each face's normal points away from its box's centre.
+    centre = np.repeat((low + high) / 2, 20, axis=0)
+    for tri in triangles:
+        p = positions[tri]
+        face = np.cross(p[1] - p[0], p[2] - p[0])
+        assert np.dot(face, p.mean(0) - centre[tri[0]]) > 0
+        assert np.allclose(normals[tri[0]], face / np.linalg.norm(face))
+
+
+def test_replay_of_every_bundled_scene_is_quick_and_leaves_no_process(tmp_path: Path) -> None:
+    """`hsplan replay` on a result of each bundled scene (planned to a first solution), as a
+    user runs it: a console-script process whose process group is empty when it returns."""
+    for name in sorted(bundled_scenes()):
+        out = tmp_path / f"{name}.json"
+        planned = runner.invoke(
+            app, ["plan", name, "--first", "--max-samples", "30000", "--out", str(out), "--quiet"]
+        )
+        if planned.exit_code != 0:  # a hard scene without a path in this budget: skip it
+            continue
+        page = tmp_path / f"{name}.html"
+        process = subprocess.Popen(
+            [sys.executable, "-m", "hsplan", "replay", str(out), "--html", str(page)],
+            start_new_session=True,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+        _, stderr = process.communicate(timeout=120)
+        assert process.returncode == 0, stderr.decode()
+        assert page.is_file()
+        time.sleep(0.1)
+        assert _group_members(process.pid) == [], name
+    assert len(list(tmp_path.glob("*.html"))) >= len(bundled_scenes()) - 2
+
+
+def _group_members(group: int) -> list[int]:
+    """Live processes of a process group (Linux /proc)."""
+    members = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[2]) == group and fields[0] != "Z":
+                members.append(int(entry.name))
+    return members
+
+
+def test_interrupting_replay(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
+    out, _ = p3_replay
+    page = tmp_path / "x.html"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "hsplan", "replay", str(out), "--html", str(page)],
+        stderr=subprocess.PIPE,
+    )
+    time.sleep(1.0)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode in (0, 130), stderr.decode()
+    assert b"Traceback" not in stderr
+    if process.returncode == 130:
+        assert not page.exists()
