@@ -12,6 +12,7 @@ seconds"), no process left in its group afterwards, problem 3's page at most 5 M
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -25,18 +26,13 @@ REPLAY_BAR = 5.0  #: [s]
 SIZE_BAR = 5_000_000  #: [bytes] of problem 3's page
 
 
-def group_members(group: int) -> list[int]:
-    """Live processes of a process group (Linux /proc)."""
-    members = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[2]) == group and fields[0] != "Z":
-                members.append(int(entry.name))
-    return members
+def group_alive(group: int) -> bool:
+    """Whether any process of a process group is alive (signal 0 reaches it)."""
+    try:
+        os.killpg(group, 0)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 def main() -> None:
@@ -62,7 +58,7 @@ def main() -> None:
                 rows.append(f"  {name:<20} no path within {args.time:g} s: not replayed")
                 continue
             page = Path(folder) / f"{name}.html"
-            times, left = [], []
+            times, left = [], 0
             for _ in range(3):
                 start = time.perf_counter()
                 process = subprocess.Popen(
@@ -76,17 +72,17 @@ def main() -> None:
                 if process.returncode != 0:
                     failures.append(f"{name}: exit {process.returncode}: {stderr.decode()}")
                 time.sleep(0.2)
-                left += group_members(process.pid)
+                left += group_alive(process.pid)
             wall = statistics.median(times)
             size = page.stat().st_size
             if wall > REPLAY_BAR:
                 failures.append(f"{name}: replay took {wall:.2f} s (bar {REPLAY_BAR:g} s)")
             if left:
-                failures.append(f"{name}: processes left running: {left}")
+                failures.append(f"{name}: {left} replay(s) left a process running")
             if name == "p3_shelf" and size > SIZE_BAR:
                 failures.append(f"p3_shelf: page of {size} bytes (bar {SIZE_BAR})")
             rows.append(
-                f"  {name:<20} {wall:>7.2f} s {size / 1e6:>8.2f} MB   processes left: {len(left)}"
+                f"  {name:<20} {wall:>7.2f} s {size / 1e6:>8.2f} MB   process groups left alive: {left}"
             )
     print(f"hsplan replay, median of 3 runs, {args.planner} first solutions, {args.fps} fps")
     print(f"  {'scene':<20} {'wall':>9} {'page':>11}")

@@ -126,9 +126,9 @@ def _page_requests(net_log: Path) -> tuple[list[str], int]:
         params = event.get("params", {})
         # A request's first event has the url; Chromium's own have the initiator "not an
         # origin", the page's its origin ("null" for a file).
-        if name == "URL_REQUEST_START_JOB" and "url" in params:
-            if params.get("initiator") != "not an origin":
-                requests.append(str(params["url"]))
+        first = name == "URL_REQUEST_START_JOB" and "url" in params
+        if first and params.get("initiator") != "not an origin":
+            requests.append(str(params["url"]))
         if name in ("TCP_CONNECT", "HOST_RESOLVER_DNS_TASK"):
             sockets += 1
     return requests, sockets

@@ -329,22 +329,17 @@ def test_replay_of_every_bundled_scene_is_quick_and_leaves_no_process(tmp_path: 
         assert process.returncode == 0, stderr.decode()
         assert page.is_file()
         time.sleep(0.1)
-        assert _group_members(process.pid) == [], name
+        assert not _group_alive(process.pid), name
     assert len(list(tmp_path.glob("*.html"))) >= len(bundled_scenes()) - 2
 
 
-def _group_members(group: int) -> list[int]:
-    """Live processes of a process group (Linux /proc)."""
-    members = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[2]) == group and fields[0] != "Z":
-                members.append(int(entry.name))
-    return members
+def _group_alive(group: int) -> bool:
+    """Whether any process of a process group is alive (signal 0 reaches it)."""
+    try:
+        os.killpg(group, 0)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 def test_interrupting_replay(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:

@@ -49,9 +49,11 @@ def replay(
     is a result without a path.
     """
     from hsplan.viewer.replay import replay as write_replay
+    from hsplan.viewer.three import require_viewer
 
     out = html if html is not None else result.with_suffix(".html")
     with interruptible("nothing written"), user_errors():
+        require_viewer()
         check_output(out, "--html")
         page = write_replay(result, out, scene=scene, fps=fps)
     console().print(

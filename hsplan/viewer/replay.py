@@ -31,7 +31,7 @@ from hsplan.config.loading import load_robot_config, load_scene
 from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, HsplanError
 from hsplan.io import not_a_file, write_atomic
-from hsplan.limits import MAX_FILE_BYTES
+from hsplan.limits import MAX_FILE_BYTES, MAX_MAGNITUDE
 from hsplan.planning.result import PlanResult
 from hsplan.robot.metric import difference, wrap_angle
 from hsplan.robot.model import RobotModel
@@ -68,6 +68,9 @@ MAX_FPS = 240
 #: Longest replay [s]: a path longer than this plays faster (its caption says so).
 MAX_DURATION = 600.0
 
+#: URDF colours are scaled by this: meshcat's lights add up to more than 1, and a white link
+#: would be drawn as a flat white silhouette.
+MESH_SHADE = 0.75
 OBSTACLE_COLOR = (0.66, 0.56, 0.45)
 FLOOR_COLOR = (0.86, 0.86, 0.84)
 TRACE_COLOR = (0.12, 0.35, 0.85)
@@ -190,7 +193,8 @@ class RobotDrawing:
         children: dict[int, list[dict[str, Any]]] = {}
         for obj in visual.geometryObjects:
             placement = np.asarray(obj.placement.homogeneous)
-            material = self.tree.material(obj.meshColor[:3], float(obj.meshColor[3]))
+            color = MESH_SHADE * np.asarray(obj.meshColor[:3])
+            material = self.tree.material(color, float(obj.meshColor[3]))
             parts = _primitive(self.tree, obj.geometry)
             if not parts:
                 if not is_mesh(obj.geometry):
@@ -361,8 +365,12 @@ def _checked_path(result: PlanResult, robot: RobotModel) -> np.ndarray:
             f"{robot.name} has {', '.join(names)}"
         )
     path = np.asarray(result.path.waypoints, dtype=float)
-    if path.ndim != 2 or path.shape[1] != len(names) or not np.all(np.isfinite(path)):
-        raise HsplanError(f"the result's waypoints are not finite rows of {len(names)} values")
+    finite = np.all(np.isfinite(path)) and np.all(np.abs(path) <= MAX_MAGNITUDE)
+    if path.ndim != 2 or path.shape[1] != len(names) or not finite:
+        raise HsplanError(
+            f"the result's waypoints are not rows of {len(names)} finite values within "
+            f"±{MAX_MAGNITUDE:g}"
+        )
     return path
 
 
@@ -423,8 +431,8 @@ def load_result(file: Path) -> PlanResult:
     """A result file written by ``hsplan plan`` (or ``bench``), validated."""
     if not file.is_file():
         raise ConfigError(f"result file {file} {not_a_file(file)}")
-    if file.stat().st_size > 20 * MAX_FILE_BYTES:
-        raise ConfigError(f"result file {file} is larger than {20 * MAX_FILE_BYTES} bytes")
+    if file.stat().st_size > MAX_FILE_BYTES:
+        raise ConfigError(f"result file {file} is larger than {MAX_FILE_BYTES} bytes")
     try:
         return PlanResult.model_validate_json(file.read_bytes())
     except ValidationError as exc:

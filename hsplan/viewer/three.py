@@ -134,7 +134,7 @@ class ObjectTree:
         color: Sequence[float],
         opacity: float = 1.0,
         *,
-        kind: str = "MeshPhongMaterial",
+        kind: str = "MeshLambertMaterial",
         vertex_colors: bool = False,
     ) -> str:
         """The uuid of a material of this colour (RGB in [0, 1]) and opacity."""
