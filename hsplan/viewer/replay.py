@@ -193,7 +193,7 @@ class RobotDrawing:
         children: dict[int, list[dict[str, Any]]] = {}
         for obj in visual.geometryObjects:
             placement = np.asarray(obj.placement.homogeneous)
-            color = MESH_SHADE * np.asarray(obj.meshColor[:3])
+            color = [MESH_SHADE * float(c) for c in obj.meshColor[:3]]
             material = self.tree.material(color, float(obj.meshColor[3]))
             parts = _primitive(self.tree, obj.geometry)
             if not parts:
