@@ -35,15 +35,44 @@ def output_problem(path: str | Path, *, create_parent: bool = False) -> str | No
 def check_output(path: str | Path, option: str, *, create_parent: bool = False) -> None:
     """Raise :class:`HsplanError` naming ``option`` if ``path`` cannot be written; called
     before work starts, so that a bad ``--out`` does not cost a planning run."""
-    problem = output_problem(path, create_parent=create_parent)
-    if problem is None and Path(path).parent.is_dir():
-        folder = _target(Path(path)).parent
-        try:
-            probe_folder(folder)
-        except OSError as exc:
-            problem = f"cannot create a file in {folder} ({exc.strerror or exc})"
+    try:
+        problem = output_problem(path, create_parent=create_parent)
+        if problem is None and Path(path).parent.is_dir():
+            folder = _target(Path(path)).parent
+            try:
+                probe_folder(folder)
+            except OSError as exc:
+                problem = f"cannot create a file in {folder} ({exc.strerror or exc})"
+    except OSError as exc:  # a name too long, a folder on the way that cannot be entered
+        problem = exc.strerror or str(exc)
     if problem is not None:
         raise HsplanError(f"option '{option}': cannot write {path}: {problem}")
+
+
+def check_distinct(outputs: dict[str, Path | None], inputs: dict[str, Path | None]) -> None:
+    """Raise :class:`HsplanError` if two outputs are one file, or an output is one of the
+    command's inputs (``--html`` naming the result being replayed would destroy it). Keys
+    name the option (``--out``) or the input (``the scene file``); None entries are ignored."""
+    seen: dict[str, str] = {}
+    for what, path in inputs.items():
+        if path is not None:
+            seen[os.path.realpath(path)] = what
+    for option, path in outputs.items():
+        if path is None:
+            continue
+        key = os.path.realpath(path)
+        if key in seen:
+            raise HsplanError(f"option '{option}': {path} is also {seen[key]}; give another file")
+        seen[key] = f"the {option} file"
+
+
+def is_file(path: Path) -> bool:
+    """``path.is_file()`` that answers False instead of raising (a name too long, a folder
+    that cannot be entered)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
 
 
 def probe_folder(folder: Path) -> None:
@@ -114,6 +143,9 @@ def _mode_of(path: Path) -> int:
 
 def not_a_file(path: Path) -> str:
     """Why ``path``, which is not a regular file, cannot be read as one."""
-    if path.is_dir():
-        return "is a folder"
-    return "is not a regular file" if path.exists() else "not found"
+    try:
+        if path.is_dir():
+            return "is a folder"
+        return "is not a regular file" if path.exists() else "not found"
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc})"

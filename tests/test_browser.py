@@ -13,6 +13,7 @@ import json
 import os
 import shutil
 import subprocess
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -162,15 +163,33 @@ def test_the_p3_replay_renders_and_plays_offline(
     requests, sockets = _page_requests(net_log)
     assert requests == [] and sockets == 0, (requests, sockets)
 
-    # The picture for the README: paused (page.html#t=...) with the gripper in the shelf.
+    # page.html#t=T opens paused at T: the start and the end differ, and a second shot of
+    # the end is the same picture (the clock no longer moves it). The end is the README's.
     clip = next(c for c in read_commands(page.read_text()) if c["type"] == "set_animation")
     times = clip["animations"][0]["clip"]["tracks"][0]["times"]
     end = float(times[-1]) / clip["animations"][0]["clip"]["fps"]
     shot = tmp_path / "end.png"
     final = _screenshot(chromium, f"{url}#t={end:.3f}", shot, tmp_path, budget_ms=1500)
+    again = _screenshot(
+        chromium, f"{url}#t={end:.3f}", tmp_path / "b.png", tmp_path, budget_ms=3000
+    )
+    start = _screenshot(chromium, f"{url}#t=0", tmp_path / "s.png", tmp_path, budget_ms=3000)
     assert _colours(final) > 1000
-    DOCS_SHOT.parent.mkdir(exist_ok=True)
-    shutil.copyfile(shot, DOCS_SHOT)
+    assert np.array_equal(final, again)
+    assert np.any(np.abs(final.astype(int) - start.astype(int)) > 24, axis=2).sum() > 2000
+    _keep(shot, DOCS_SHOT)
+
+
+def _keep(shot: Path, kept: Path) -> None:
+    """Keep the last run's picture in docs/ (unchanged bytes are not rewritten; a read-only
+    checkout only warns)."""
+    if kept.is_file() and kept.read_bytes() == shot.read_bytes():
+        return
+    try:
+        kept.parent.mkdir(exist_ok=True)
+        shutil.copyfile(shot, kept)
+    except OSError as exc:
+        warnings.warn(f"cannot keep the screenshot as {kept}: {exc}", stacklevel=2)
 
 
 def test_the_net_log_shows_a_page_that_fetches(chromium: str, tmp_path: Path) -> None:

@@ -132,6 +132,7 @@ def test_a_result_names_what_was_planned(tmp_path: Path) -> None:
     ignores comments and layout and changes with any value."""
     from hsplan.config.base import content_digest
     from hsplan.config.loading import load_robot_config, load_scene
+    from hsplan.robot.model import RobotModel
 
     scene = tmp_path / "scene.yaml"
     scene.write_text((P1).read_text())
@@ -145,7 +146,12 @@ def test_a_result_names_what_was_planned(tmp_path: Path) -> None:
     assert data["scene_sha256"] == content_digest(load_scene(scene))
     config, config_path = load_robot_config("pr2_right_arm")
     assert data["robot_file"] == str(config_path.resolve())
-    assert data["robot_sha256"] == content_digest(config)
+    robot = RobotModel(config, config_path)
+    assert data["robot_sha256"] == robot.digest()
+    # The robot's digest covers its config, URDF and SRDF.
+    assert robot.srdf_path is not None
+    assert robot.digest() == content_digest(config, [robot.urdf_path, robot.srdf_path])
+    assert robot.digest() != content_digest(config)
     scene.write_text("# a comment\n" + scene.read_text())
     assert content_digest(load_scene(scene)) == data["scene_sha256"]
     scene.write_text(

@@ -15,14 +15,24 @@ from typing import Any
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
 from hsplan.cli import app
 from hsplan.config.data import bundled_scenes
+from hsplan.config.loading import load_scene
+from hsplan.robot.ik import pose_error
 from hsplan.robot.metric import difference
 from hsplan.robot.model import RobotModel
 from hsplan.viewer.meshes import TriangleMesh, decimate, merged_boxes
-from hsplan.viewer.replay import BASE_SPEED, JOINT_SPEED, TURN_SPEED, replay_states
+from hsplan.viewer.replay import (
+    BASE_SPEED,
+    JOINT_SPEED,
+    MAX_DURATION,
+    MAX_FRAMES,
+    TURN_SPEED,
+    replay_states,
+)
 from hsplan.viewer.three import read_commands
 
 from .conftest import SCENES
@@ -71,19 +81,53 @@ def test_one_frame_per_interpolated_state_from_start_to_goal(
         assert len(tracks) == 2 * (len(pr2.arm_joints) + 1)
         for track in tracks.values():
             assert np.array_equal(track["times"], np.arange(frames, dtype=np.float32))
-        # First frame at the start, last at the goal: the joints' world placements.
+        # First frame at the start, last at the goal: the joints' world placements, positions
+        # and orientations (three.js quaternions are x, y, z, w).
         placements = pr2.joint_placements(path[[0, -1]])
         for j in range(1, pr2.pin_model.njoints):
             position = tracks[f"joint{j}.position"]["values"].reshape(-1, 3)
-            assert len(position) == frames
-            assert np.allclose(position[0], placements[0, j, :3, 3], atol=1e-5)
-            assert np.allclose(position[-1], placements[1, j, :3, 3], atol=1e-5)
-        states, scale = replay_states(path, pr2, fps)
-        assert scale == 1.0 and len(states) == frames
+            quaternion = tracks[f"joint{j}.quaternion"]["values"].reshape(-1, 4)
+            assert len(position) == len(quaternion) == frames
+            for frame, placement in ((0, placements[0, j]), (-1, placements[1, j])):
+                assert np.allclose(position[frame], placement[:3, 3], atol=1e-5)
+                rotation = Rotation.from_quat(quaternion[frame]).as_matrix()
+                assert np.allclose(rotation, placement[:3, :3], atol=1e-5)
+        # The gripper of the last frame, as the page places it, is at the scene's target.
+        ee = pr2.ee_joint
+        pose = np.eye(4)
+        pose[:3, :3] = Rotation.from_quat(
+            tracks[f"joint{ee}.quaternion"]["values"][-4:]
+        ).as_matrix()
+        pose[:3, 3] = tracks[f"joint{ee}.position"]["values"][-3:]
+        position_error, angle_error = pose_error(pose @ pr2.ee_placement, _goal_pose("p3_shelf"))
+        assert position_error < 1e-3 and angle_error < 1e-2
+        motion = replay_states(path, pr2, fps)
+        states = motion.states
+        assert motion.scale == 1.0 and len(states) == frames
+        assert motion.duration == pytest.approx(duration)
         assert np.array_equal(states[0], path[0]) and np.array_equal(states[-1], path[-1])
         # The interpolation stays on the path: every state lies on one of its segments.
         steps = np.abs(difference(states[:-1], states[1:], pr2.wraps))
         assert np.all(np.max(steps / speeds, axis=1) <= 1.0 / fps + 1e-9)
+
+
+def _goal_pose(scene: str) -> np.ndarray:
+    goal = load_scene(SCENES / f"{scene}.yaml").goal
+    pose = np.eye(4)
+    pose[:3, :3] = goal.orientation.matrix()
+    pose[:3, 3] = goal.position
+    return pose
+
+
+def test_long_paths_play_faster_within_the_frame_cap(pr2: RobotModel) -> None:
+    far = np.zeros((3, pr2.dof))
+    far[:, 0] = [-1e4, 0.0, 1e4]
+    for fps in (30, 240):
+        motion = replay_states(far, pr2, fps)
+        assert len(motion.states) <= MAX_FRAMES + 1
+        assert motion.duration <= MAX_DURATION + 1e-9
+        assert motion.scale == pytest.approx(4e4 / min(MAX_DURATION, MAX_FRAMES / fps))
+        assert motion.states[0, 0] == -1e4 and motion.states[-1, 0] == 1e4
 
 
 def test_replay_rebuilds_what_plan_showed(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
@@ -116,8 +160,16 @@ def test_the_page_is_self_contained(p3_replay: tuple[Path, Path]) -> None:
     for path in ("floor", "obstacles", "target", "robot", "trace/base", "trace/end_effector"):
         assert ("set_object", f"/meshcat/{path}") in kinds
     obstacles = next(c for c in commands if c.get("path") == "/meshcat/obstacles")
-    names = {node["name"] for node in obstacles["object"]["object"]["children"]}
-    assert {"shelf_board3", "bottle", "books_left"} <= names
+    nodes = {node["name"]: node for node in obstacles["object"]["object"]["children"]}
+    scene = load_scene(SCENES / "p3_shelf.yaml")
+    assert set(nodes) == {o.name for o in scene.obstacles}
+    for obstacle in scene.obstacles:  # placed as in the scene (three.js: column-major)
+        matrix = np.asarray(nodes[obstacle.name]["matrix"]).reshape(4, 4).T
+        assert np.allclose(matrix[:3, 3], obstacle.position)
+        assert np.allclose(matrix[:3, :3], obstacle.rotation())
+    target = next(c for c in commands if c.get("path") == "/meshcat/target")
+    matrix = np.asarray(target["object"]["object"]["matrix"]).reshape(4, 4).T
+    assert np.allclose(matrix, _goal_pose("p3_shelf"))
     # Small enough to mail (the PR2's meshes decimated and shared).
     assert len(text.encode()) < 3_000_000
 
@@ -131,8 +183,100 @@ def test_a_result_without_a_path_is_refused(p3_replay: tuple[Path, Path], tmp_pa
     page = tmp_path / "x.html"
     result = runner.invoke(app, ["replay", str(failed), "--html", str(page)])
     assert result.exit_code == 2
-    assert "holds no path to replay" in result.stderr and "TIMED_OUT" in result.stderr
+    assert "holds no path; a replay needs a path" in result.stderr
+    assert "TIMED_OUT" in result.stderr and str(failed) in result.stderr
     assert "Traceback" not in result.output and not page.exists()
+
+
+@pytest.mark.parametrize(
+    ("waypoints", "expected"),
+    [
+        ("one", "holds a path of one waypoint"),
+        ("ragged", "field 'path.waypoints'"),
+        ("huge", "field 'path.waypoints'"),
+        ("names", "field 'path.joint_names'"),
+    ],
+)
+def test_a_damaged_path_is_refused(
+    p3_replay: tuple[Path, Path], tmp_path: Path, waypoints: str, expected: str
+) -> None:
+    out, _ = p3_replay
+    data = json.loads(out.read_text())
+    rows = data["path"]["waypoints"]
+    if waypoints == "one":
+        data["path"]["waypoints"] = rows[:1]
+    elif waypoints == "ragged":
+        data["path"]["waypoints"] = [rows[0], rows[1][:-1], *rows[2:]]
+    elif waypoints == "huge":
+        rows[1][0] = 1e300
+    else:
+        data["path"]["joint_names"] = data["path"]["joint_names"][::-1]
+    damaged = tmp_path / "damaged.json"
+    damaged.write_text(json.dumps(data))
+    result = runner.invoke(app, ["replay", str(damaged), "--html", str(tmp_path / "x.html")])
+    assert result.exit_code == 2, result.output
+    assert expected in result.stderr and str(damaged) in result.stderr
+    assert "Traceback" not in result.output
+
+
+def test_outputs_never_overwrite_inputs(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
+    """--html naming the result being replayed, the scene, or another output is refused
+    before anything is written."""
+    out, _ = p3_replay
+    result_copy = tmp_path / "r.json"
+    result_copy.write_text(out.read_text())
+    before = result_copy.read_bytes()
+    result = runner.invoke(app, ["replay", str(result_copy), "--html", str(result_copy)])
+    assert result.exit_code == 2 and "is also the result file" in result.stderr
+    assert result_copy.read_bytes() == before
+    scene = tmp_path / "scene.yaml"
+    scene.write_text((SCENES / "p1_table.yaml").read_text())
+    plan = ["plan", str(scene), "--max-samples", "50"]
+    for args, expected in (
+        (["--html", str(scene)], "is also the scene file"),
+        (
+            ["--out", str(tmp_path / "x.json"), "--html", str(tmp_path / "x.json")],
+            "is also the --out file",
+        ),
+        (
+            ["--out", str(tmp_path / "y.json"), "--plot", str(tmp_path / "y.json")],
+            "is also the --out file",
+        ),
+    ):
+        result = runner.invoke(app, [*plan, *args])
+        assert result.exit_code == 2, args
+        assert expected in result.stderr
+    assert scene.read_text() == (SCENES / "p1_table.yaml").read_text()
+    assert not (tmp_path / "x.json").exists() and not (tmp_path / "y.json").exists()
+    result = runner.invoke(
+        app,
+        [
+            "regions",
+            str(scene),
+            "--out",
+            str(tmp_path / "g.npz"),
+            "--html",
+            str(tmp_path / "g.json"),
+        ],
+    )
+    assert result.exit_code == 2 and "is also the --out (its .json summary) file" in result.stderr
+
+
+def test_odd_file_names_give_messages(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
+    out, _ = p3_replay
+    long = "a" * 300
+    data = json.loads(out.read_text())
+    named = tmp_path / "named.json"
+    named.write_text(json.dumps({**data, "scene": "mine", "scene_file": f"/tmp/{long}.yaml"}))
+    for args in (
+        [str(named), "--html", str(tmp_path / "x.html")],
+        [str(out), "--scene", f"/tmp/{long}.yaml", "--html", str(tmp_path / "x.html")],
+        [f"/tmp/{long}.json", "--html", str(tmp_path / "x.html")],
+        [str(out), "--html", f"/tmp/{long}.html"],
+    ):
+        result = runner.invoke(app, ["replay", *args])
+        assert result.exit_code == 2, (args, result.output)
+        assert "Traceback" not in result.output and result.stderr.startswith("error: ")
 
 
 def test_a_changed_scene_or_robot_is_refused(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
@@ -153,9 +297,13 @@ def test_a_changed_scene_or_robot_is_refused(p3_replay: tuple[Path, Path], tmp_p
     assert result.exit_code == 2, result.output
     assert "the scene changed since it was planned" in result.stderr
     assert str(scene) in result.stderr
-    # ... or --scene names another scene: refused too.
+    # ... or --scene names a changed copy, or another scene: refused too.
     result = runner.invoke(app, ["replay", str(out), "--scene", str(scene), "--html", str(page)])
     assert result.exit_code == 2 and "changed since it was planned" in result.stderr
+    other = SCENES / "p1_table.yaml"
+    result = runner.invoke(app, ["replay", str(out), "--scene", str(other), "--html", str(page)])
+    assert result.exit_code == 2
+    assert "is scene 'p1_table', the result is of scene 'p3_shelf'" in result.stderr
     assert not page.exists()
     # The same scene with other comments and layout is the scene as planned.
     same = tmp_path / "same.yaml"
@@ -167,6 +315,43 @@ def test_a_changed_scene_or_robot_is_refused(p3_replay: tuple[Path, Path], tmp_p
     robot.write_text(json.dumps({**data, "robot_sha256": "0" * 64}))
     result = runner.invoke(app, ["replay", str(robot), "--html", str(page)])
     assert result.exit_code == 2 and "the robot changed since it was planned" in result.stderr
+
+
+def test_a_changed_mesh_file_is_a_changed_scene(
+    p3_replay: tuple[Path, Path], tmp_path: Path
+) -> None:
+    """The scene digest covers the mesh files it names: editing one is refused too."""
+    out, _ = p3_replay
+    mesh = tmp_path / "crate.obj"
+    corners = [(x, y, z) for x in (0, 0.2) for y in (0, 0.2) for z in (0, 0.2)]
+    faces = ["1 2 4 3", "5 7 8 6", "1 5 6 2", "3 4 8 7", "1 3 7 5", "2 6 8 4"]
+    mesh.write_text(
+        "".join(f"v {x} {y} {z}\n" for x, y, z in corners) + "".join(f"f {f}\n" for f in faces)
+    )
+    scene = tmp_path / "p3_crate.yaml"
+    scene.write_text(
+        (SCENES / "p3_shelf.yaml")
+        .read_text()
+        .replace(
+            "obstacles:\n",
+            "obstacles:\n  - {name: crate, type: mesh, file: crate.obj, position: [-2.2, 1.7, 0.0]}\n",
+        )
+    )
+    data = json.loads(out.read_text())
+    digest = load_scene(scene).digest(scene)
+    assert digest != load_scene(SCENES / "p3_shelf.yaml").digest(SCENES / "p3_shelf.yaml")
+    crated = tmp_path / "crated.json"
+    crated.write_text(json.dumps({**data, "scene_file": str(scene), "scene_sha256": digest}))
+    page = tmp_path / "x.html"
+    result = runner.invoke(app, ["replay", str(crated), "--html", str(page)])
+    assert result.exit_code == 0, result.output
+    commands = read_commands(page.read_text())
+    obstacles = next(c for c in commands if c.get("path") == "/meshcat/obstacles")
+    assert "crate" in {node["name"] for node in obstacles["object"]["object"]["children"]}
+    mesh.write_text(mesh.read_text().replace("v 0.2 ", "v 1.2 "))
+    result = runner.invoke(app, ["replay", str(crated), "--html", str(page)])
+    assert result.exit_code == 2
+    assert "changed since it was planned" in result.stderr and "mesh files" in result.stderr
 
 
 def test_a_result_whose_scene_is_gone(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
@@ -343,16 +528,17 @@ def _group_alive(group: int) -> bool:
 
 
 def test_interrupting_replay(p3_replay: tuple[Path, Path], tmp_path: Path) -> None:
+    """Ctrl-C while `hsplan replay` starts (it takes about 1.5 s, most of it imports): exit
+    130, a one-line message, no page and no temporary file."""
     out, _ = p3_replay
     page = tmp_path / "x.html"
     process = subprocess.Popen(
         [sys.executable, "-m", "hsplan", "replay", str(out), "--html", str(page)],
         stderr=subprocess.PIPE,
     )
-    time.sleep(1.0)
+    time.sleep(0.4)
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=30)
-    assert process.returncode in (0, 130), stderr.decode()
-    assert b"Traceback" not in stderr
-    if process.returncode == 130:
-        assert not page.exists()
+    assert process.returncode == 130, stderr.decode()
+    assert b"Traceback" not in stderr and b"interrupted" in stderr
+    assert list(tmp_path.iterdir()) == []

@@ -20,7 +20,6 @@ from hsplan.cli.output import (
     report_error,
     user_errors,
 )
-from hsplan.config.base import content_digest
 from hsplan.config.data import resolve_scene
 from hsplan.config.loading import load_scene
 from hsplan.errors import (
@@ -29,7 +28,7 @@ from hsplan.errors import (
     ProblemError,
     StartInCollisionError,
 )
-from hsplan.io import check_output, write_atomic
+from hsplan.io import check_distinct, check_output, write_atomic
 from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME
 from hsplan.problem import load_problem
 
@@ -126,6 +125,8 @@ def plan(
 
             check_output(html, "--html")
             require_viewer()
+        pictures = {"--plot": plot, "--html": html}
+        check_distinct({"--out": out, **pictures}, {"the scene file": scene_path})
     with interruptible("stopped before a path was found; nothing written"):
         try:
             with build_progress("reachability map (first use)") as progress:
@@ -151,7 +152,7 @@ def plan(
                 status=status,
                 message=str(error),
                 scene_file=str(scene_path.resolve()),
-                scene_sha256=content_digest(load_scene(scene_path)),
+                scene_sha256=load_scene(scene_path).digest(scene_path),
             )
             with user_errors():
                 _emit(failed, out, scene_path.stem, as_json)
@@ -161,7 +162,9 @@ def plan(
             raise typer.Exit(EXIT_BAD_INPUT) from None
         with user_errors():
             if out is None:
-                check_output(_default_out(problem.name, planner, seed), "--out", create_parent=True)
+                default = _default_out(problem.name, planner, seed)
+                check_output(default, "--out", create_parent=True)
+                check_distinct({"--out": default, **pictures}, {"the scene file": scene_path})
             title = f"{problem.name} / {planner}"
             live = live_planning(
                 title, budget.time, budget.max_samples, enabled=not (quiet or as_json)
@@ -174,22 +177,30 @@ def plan(
                 )
                 raise typer.Exit(EXIT_INTERRUPTED)
             target = _emit(result, out, problem.name, as_json)
-            if plot is not None:
-                from hsplan.plot import plot_plan
-
-                plot_plan(problem, result, plot)
-            if html is not None and result.path is None:
-                error_console().print(
-                    f"no path: the replay page {html} is not written", markup=False
-                )
-                html = None
-            elif html is not None:
-                from hsplan.viewer.replay import write_replay
-
-                write_replay(problem, result, html)
+    html = _write_pictures(problem, result, target, plot, html)
     if not (as_json or quiet):
         _print_plan(result, target, plot, html)
     raise typer.Exit(result.status.exit_code)
+
+
+def _write_pictures(
+    problem: Any, result: Any, target: Path, plot: Path | None, html: Path | None
+) -> Path | None:
+    """``--plot`` and ``--html``, once the result is written (so that Ctrl-C here keeps it);
+    the replay page written, or None (no path: said on stderr)."""
+    with interruptible(f"the result {target} is written, the pictures are not"), user_errors():
+        if plot is not None:
+            from hsplan.plot import plot_plan
+
+            plot_plan(problem, result, plot)
+        if html is not None and result.path is None:
+            error_console().print(f"no path: the replay page {html} is not written", markup=False)
+            return None
+        if html is not None:
+            from hsplan.viewer.replay import write_replay
+
+            write_replay(problem, result, html)
+    return html
 
 
 def _default_out(scene_name: str, planner: str, seed: int) -> Path:

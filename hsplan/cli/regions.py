@@ -20,12 +20,13 @@ from hsplan.cli.output import (
 from hsplan.config.data import resolve_scene
 from hsplan.config.loading import (
     load_robot_config,
+    load_scene,
     robot_names,
 )
 from hsplan.errors import (
     ConfigError,
 )
-from hsplan.io import check_output, write_atomic
+from hsplan.io import check_distinct, check_output, write_atomic
 from hsplan.limits import MAX_REACH_SAMPLES, MAX_SEED
 from hsplan.problem import load_problem
 from hsplan.robot.model import RobotModel
@@ -138,11 +139,21 @@ def regions(
 
             check_output(html, "--html")
             require_viewer()
+        name = load_scene(scene_path).name
+        grid_file = out if out is not None else Path("results") / f"{name}-regions.npz"
+        check_distinct(
+            {
+                "--out": grid_file,
+                "--out (its .json summary)": grid_file.with_suffix(".json"),
+                "--plot": plot,
+                "--html": html,
+            },
+            {"the scene file": scene_path},
+        )
         with build_progress("reachability map") as progress:
             problem = load_problem(scene_path, seed=seed, cache_dir=cache, progress=progress)
         reach, _, _ = load_or_build(problem.robot, cache_dir=cache)
         result = compute_regions(problem, reach)
-        grid_file = out if out is not None else Path("results") / f"{problem.name}-regions.npz"
         save_regions(result, grid_file, create_parent=default_out)
         summary = {**result.summary(), "file": str(grid_file)}
         summary_file = grid_file.with_suffix(".json")

@@ -5,6 +5,7 @@ All lengths in [m], angles in [rad], poses in the world frame (z up, the floor a
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
@@ -18,6 +19,7 @@ from hsplan.config.base import (
     PositiveFloat,
     Quaternion,
     Vec3,
+    content_digest,
 )
 from hsplan.limits import MAX_OBSTACLES
 
@@ -75,6 +77,11 @@ class MeshObstacle(_Placed):
     type: Literal["mesh"]
     file: str = Field(description="Mesh file; a relative path is relative to the scene file.")
     scale: Vec3 = Field(default=(1.0, 1.0, 1.0), description="Scale along x, y, z.")
+
+    def resolve(self, scene_dir: Path | None) -> Path:
+        """The mesh file: ``file``, relative to the scene's folder unless absolute."""
+        path = Path(self.file)
+        return scene_dir / path if not path.is_absolute() and scene_dir is not None else path
 
 
 Obstacle = Annotated[
@@ -143,3 +150,10 @@ class Scene(Frozen):
                 raise ValueError(f"obstacle name '{obstacle.name}' is used twice")
             seen.add(obstacle.name)
         return self
+
+    def digest(self, path: Path | None) -> str:
+        """sha256 of the scene's content and of its mesh files (``path``: the scene file, to
+        which mesh names are relative): what a result records as ``scene_sha256``."""
+        scene_dir = path.parent if path is not None else None
+        meshes = [o.resolve(scene_dir) for o in self.obstacles if isinstance(o, MeshObstacle)]
+        return content_digest(self, meshes)

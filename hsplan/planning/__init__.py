@@ -6,7 +6,6 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from hsplan.config.base import content_digest
 from hsplan.interrupt import stop_on_signals
 from hsplan.planning.lazyprm import VERIFY_FACTOR
 from hsplan.planning.registry import make_planner, planner_names
@@ -66,9 +65,9 @@ def provenance(problem: Problem) -> dict[str, str | None]:
     robot_file = problem.robot.config_path
     return {
         "scene_file": str(problem.scene_path.resolve()) if problem.scene_path else None,
-        "scene_sha256": content_digest(problem.scene),
+        "scene_sha256": problem.scene.digest(problem.scene_path),
         "robot_file": str(robot_file.resolve()) if robot_file else None,
-        "robot_sha256": content_digest(problem.robot.config),
+        "robot_sha256": problem.robot.digest(),
     }
 
 

@@ -196,7 +196,8 @@ class PlanResult(Record):
     stages: list[StageReport] | None = None  #: staged planners (decoupled) only
     #: What was planned, to rebuild it later (``hsplan replay``): the scene and robot config
     #: files (absolute) and sha256 digests of their validated content
-    #: (:func:`hsplan.config.base.content_digest`).
+    #: (:meth:`hsplan.config.scene.Scene.digest`: with its mesh files;
+    #: :meth:`hsplan.robot.model.RobotModel.digest`: with its URDF and SRDF).
     scene_file: str | None = None
     scene_sha256: str | None = None
     robot_file: str | None = None

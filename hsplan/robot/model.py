@@ -16,6 +16,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
+from hsplan.config.base import content_digest
 from hsplan.config.robot import ModelSource, RobotConfig
 from hsplan.errors import RobotModelError, UnknownNameError
 from hsplan.io import not_a_file
@@ -191,6 +192,12 @@ class RobotModel:
                 ) from None
         self._disable_extra_pairs(config.disable_collisions)
         self.weights = self._metric_weights()
+
+    def digest(self) -> str:
+        """sha256 of the config's content and of its URDF and SRDF files (not of the meshes
+        they name): what a result records as ``robot_sha256``."""
+        files = [self.urdf_path] + ([self.srdf_path] if self.srdf_path is not None else [])
+        return content_digest(self.config, files)
 
     def visual_model(self) -> pin.GeometryModel:
         """The URDF's visual geometry (meshes loaded) on the reduced model, for viewers: the

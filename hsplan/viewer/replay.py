@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import html
 import math
+import warnings
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -25,12 +26,11 @@ import coal
 import numpy as np
 from pydantic import ValidationError
 
-from hsplan.config.base import content_digest
 from hsplan.config.data import bundled_scenes
 from hsplan.config.loading import load_robot_config, load_scene
 from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, HsplanError
-from hsplan.io import not_a_file, write_atomic
+from hsplan.io import check_distinct, is_file, not_a_file, write_atomic
 from hsplan.limits import MAX_FILE_BYTES, MAX_MAGNITUDE
 from hsplan.planning.result import PlanResult
 from hsplan.robot.metric import difference, wrap_angle
@@ -65,8 +65,10 @@ TURN_SPEED = 1.0  #: [rad/s] of the base heading
 JOINT_SPEED = 1.0  #: [rad/s] of revolute arm joints, [m/s] / 10 of prismatic ones
 DEFAULT_FPS = 30
 MAX_FPS = 240
-#: Longest replay [s]: a path longer than this plays faster (its caption says so).
+#: Longest replay [s] and most frames: a path longer than either plays faster (its caption
+#: says so), so that a page stays small (6,000 frames of the PR2 are about 2 MB).
 MAX_DURATION = 600.0
+MAX_FRAMES = 6000
 
 #: URDF colours are scaled by this: meshcat's lights add up to more than 1, and a white link
 #: would be drawn as a flat white silhouette.
@@ -128,17 +130,26 @@ def joint_speeds(robot: RobotModel) -> np.ndarray:
     return np.asarray(speeds)
 
 
-def replay_states(path: np.ndarray, robot: RobotModel, fps: float) -> tuple[np.ndarray, float]:
-    """The animation's states (k, dof), one per frame at ``fps`` from the first waypoint to
-    the last (the last frame may be nearer its predecessor), and the time scale: how many
-    times faster than :func:`joint_speeds` the replay plays (1 unless the path would take
-    more than :data:`MAX_DURATION`)."""
+@dataclass(frozen=True)
+class Motion:
+    """A path timed for the replay."""
+
+    states: np.ndarray  #: (k, dof), one per frame at ``fps``, the first and last waypoints
+    duration: float  #: [s] from the first state to the last
+    scale: float  #: how many times faster than :func:`joint_speeds` it plays
+
+
+def replay_states(path: np.ndarray, robot: RobotModel, fps: float) -> Motion:
+    """The path timed and sampled for the animation: one state per frame at ``fps`` from the
+    first waypoint to the last (the last frame may be nearer its predecessor); it plays at
+    :func:`joint_speeds` unless it would take more than :data:`MAX_DURATION` or
+    :data:`MAX_FRAMES`, then faster."""
     path = np.asarray(path, dtype=float)
     wraps = robot.wraps
     deltas = difference(path[:-1], path[1:], wraps)
     segment = np.max(np.abs(deltas) / joint_speeds(robot), axis=1)
     total = float(segment.sum())
-    scale = max(1.0, total / MAX_DURATION)
+    scale = max(1.0, total / MAX_DURATION, total * fps / MAX_FRAMES)
     segment = segment / scale
     total = max(total / scale, 1.0 / fps)
     frames = max(1, math.ceil(total * fps - 1e-9))
@@ -150,7 +161,7 @@ def replay_states(path: np.ndarray, robot: RobotModel, fps: float) -> tuple[np.n
     states = path[index] + np.clip(fraction, 0.0, 1.0)[:, None] * deltas[index]
     states = np.where(wraps, wrap_angle(states), states)
     states[0], states[-1] = path[0], path[-1]
-    return states, scale
+    return Motion(states, total, scale)
 
 
 # --- what is drawn ----------------------------------------------------------------------------
@@ -286,7 +297,7 @@ def _add_world(doc: Document, view: View) -> Camera:
         shape = build_shape(obstacle, scene_dir, view.scene_path)
         parts = _primitive(tree, shape.geometry)
         if not parts and is_mesh(shape.geometry):
-            make = partial(_mesh_geometry, mesh_of(shape.geometry))
+            make = partial(_mesh_geometry, decimate(mesh_of(shape.geometry)))
             parts = [(tree.geometry(("obstacle", obstacle.name), make), np.eye(4))]
         group = [tree.mesh(uuid, material, local) for uuid, local in parts]
         node = tree.group(group, matrix=shape.pose)
@@ -306,6 +317,12 @@ def _add_world(doc: Document, view: View) -> Camera:
         axes.append(tree.mesh(arrow, tree.material(color), local))
     doc.set_object("target", tree, tree.group(axes, "target", view.target))
 
+    # Meshcat's 20 m grid centred on the workspace; its world axes hidden (the target frame
+    # has the same colours).
+    middle = np.eye(4)
+    middle[:2, 3] = floor[:2, 3]
+    doc.set_transform("/Grid", middle)
+    doc.set_property("/Axes", "visible", False)
     centre = np.array([0.5 * (ws.x[0] + ws.x[1]), 0.5 * (ws.y[0] + ws.y[1]), 0.4])
     extent = max(size[0], size[1])
     eye = centre + extent * np.array([-0.1, -0.7, 0.55])
@@ -326,50 +343,74 @@ def _add_line(doc: Document, path: str, points: np.ndarray, color: tuple[float, 
 # --- pages ------------------------------------------------------------------------------------
 
 
-def replay_page(view: View, result: PlanResult, fps: float = DEFAULT_FPS) -> Page:
-    """The page replaying ``result``'s path."""
-    if result.path is None or len(result.path.waypoints) < 2:
-        raise HsplanError(
-            f"the result of {result.scene} / {result.planner} (status {result.status.value}) "
-            "holds no path to replay"
-        )
-    path = _checked_path(result, view.robot)
+def replay_page(
+    view: View, result: PlanResult, fps: float = DEFAULT_FPS, source: Path | None = None
+) -> Page:
+    """The page replaying ``result``'s path (``source``: the result file, for messages)."""
+    path = _checked_path(result, view.robot, source)
     doc = Document()
     camera = _add_world(doc, view)
-    states, scale = replay_states(path, view.robot, fps)
+    motion = replay_states(path, view.robot, fps)
+    states = motion.states
     robot = RobotDrawing(doc, view.robot)
     robot.add(doc, states[0])
-    base = np.column_stack([states[:, :2], np.full(len(states), 0.01)])
+    # The base moves straight between waypoints: its trace is the waypoints themselves.
+    base = np.column_stack([path[:, :2], np.full(len(path), 0.01)])
     _add_line(doc, "trace/base", base, TRACE_COLOR)
     _add_line(doc, "trace/end_effector", view.robot.ee_poses(states)[:, :3, 3], EE_TRACE_COLOR)
     robot.animate(doc, states, fps)
-    duration = (len(states) - 1) / fps
     cost = f", cost {result.final_cost:.3f}" if result.final_cost is not None else ""
-    faster = f" ({scale:.1f}x speed)" if scale > 1 else ""
+    faster = f" ({motion.scale:.1f}x speed)" if motion.scale > 1 else ""
     caption = (
         f"<b>{html.escape(result.scene)}</b> / {html.escape(result.planner)} / seed "
         f"{result.seed}: {result.status.value}{cost}; {len(path)} waypoints, "
-        f"{duration:.1f} s at {fps:g} fps{faster}. Blue: base trace; orange: end effector. "
+        f"{motion.duration:.1f} s at {fps:g} fps{faster}. Blue: base trace; orange: end effector. "
         "Controls: Open Controls, Animations."
     )
     title = f"hsplan replay: {result.scene} / {result.planner} / seed {result.seed}"
-    return Page(doc.html(title, camera, caption), len(states), duration, robot.triangles)
+    for name in robot.skipped:
+        warnings.warn(
+            f"robot {view.robot.name}: visual geometry '{name}' is not drawn "
+            "(only meshes, boxes, spheres, cylinders and capsules are)",
+            stacklevel=2,
+        )
+    return Page(doc.html(title, camera, caption), len(states), motion.duration, robot.triangles)
 
 
-def _checked_path(result: PlanResult, robot: RobotModel) -> np.ndarray:
+def _require_path(result: PlanResult, source: Path | None) -> None:
+    """Raise unless the result holds a path (of two waypoints at least)."""
+    if result.path is None or len(result.path.waypoints) < 2:
+        held = (
+            "holds no path"
+            if result.path is None or not result.path.waypoints
+            else "holds a path of one waypoint"
+        )
+        raise HsplanError(
+            f"the result of {result.scene} / {result.planner} (status {result.status.value}) "
+            f"{held}; a replay needs a path",
+            source=source,
+        )
+
+
+def _checked_path(result: PlanResult, robot: RobotModel, source: Path | None) -> np.ndarray:
+    """The result's waypoints, checked against the robot (the error names the field)."""
+    _require_path(result, source)
     assert result.path is not None
     names = list(robot.joint_names)
     if list(result.path.joint_names) != names:
         raise HsplanError(
-            f"the result's path has joints {', '.join(result.path.joint_names)}; robot "
-            f"{robot.name} has {', '.join(names)}"
+            f"field 'path.joint_names': {', '.join(result.path.joint_names)}; robot "
+            f"{robot.name} has {', '.join(names)}",
+            source=source,
         )
-    path = np.asarray(result.path.waypoints, dtype=float)
-    finite = np.all(np.isfinite(path)) and np.all(np.abs(path) <= MAX_MAGNITUDE)
-    if path.ndim != 2 or path.shape[1] != len(names) or not finite:
+    rows = result.path.waypoints
+    shaped = all(len(row) == len(names) for row in rows)
+    path = np.asarray(rows, dtype=float) if shaped else np.empty((0, 0))
+    if not shaped or not (np.all(np.isfinite(path)) and np.all(np.abs(path) <= MAX_MAGNITUDE)):
         raise HsplanError(
-            f"the result's waypoints are not rows of {len(names)} finite values within "
-            f"±{MAX_MAGNITUDE:g}"
+            f"field 'path.waypoints': not rows of {len(names)} finite values within "
+            f"±{MAX_MAGNITUDE:g}",
+            source=source,
         )
     return path
 
@@ -428,13 +469,17 @@ def regions_page(view: View, regions: ManipulationRegions, start: np.ndarray) ->
 
 
 def load_result(file: Path) -> PlanResult:
-    """A result file written by ``hsplan plan`` (or ``bench``), validated."""
-    if not file.is_file():
+    """A result file written by ``hsplan plan``, validated."""
+    if not is_file(file):
         raise ConfigError(f"result file {file} {not_a_file(file)}")
-    if file.stat().st_size > MAX_FILE_BYTES:
-        raise ConfigError(f"result file {file} is larger than {MAX_FILE_BYTES} bytes")
     try:
-        return PlanResult.model_validate_json(file.read_bytes())
+        if file.stat().st_size > MAX_FILE_BYTES:
+            raise ConfigError(f"result file {file} is larger than {MAX_FILE_BYTES} bytes")
+        data = file.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"result file {file} cannot be read ({exc.strerror or exc})") from None
+    try:
+        return PlanResult.model_validate_json(data)
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"]) or "top level"
@@ -452,10 +497,10 @@ def view_of(result: PlanResult, scene: Path | None = None) -> View:
     robot that changed since planning is refused."""
     named = Path(result.scene_file) if result.scene_file else None
     if scene is not None:
-        if not scene.is_file():
+        if not is_file(scene):
             raise ConfigError(f"option '--scene': scene file {scene} {not_a_file(scene)}")
         candidate = scene
-    elif named is not None and named.is_file():
+    elif named is not None and is_file(named):
         candidate = named
     elif result.scene in bundled_scenes():
         candidate = bundled_scenes()[result.scene]
@@ -463,13 +508,23 @@ def view_of(result: PlanResult, scene: Path | None = None) -> View:
         where = f"names {named}, which is not there" if named else "names no scene file"
         raise ConfigError(f"the result {where}; give the scene with --scene")
     loaded = load_scene(candidate)
-    digest = content_digest(loaded)
-    if result.scene_sha256 is not None and digest != result.scene_sha256:
+    if loaded.name != result.scene:
         raise ConfigError(
-            f"the scene changed since it was planned: {candidate} has sha256 {digest[:12]}, "
-            f"the result was planned on {result.scene_sha256[:12]}; replay it with the scene "
-            "as planned (--scene)"
+            f"{candidate} is scene '{loaded.name}', the result is of scene '{result.scene}'"
+            + ("; give that scene with --scene" if scene is None else "")
         )
+    if result.scene_sha256 is None:
+        warnings.warn(
+            f"the result records no scene digest: {candidate} is used unchecked", stacklevel=2
+        )
+    else:
+        digest = loaded.digest(candidate)
+        if digest != result.scene_sha256:
+            raise ConfigError(
+                f"the scene changed since it was planned: {candidate} (with its mesh files) "
+                f"has sha256 {digest[:12]}, the result was planned on "
+                f"{result.scene_sha256[:12]}; replay it with the scene as planned (--scene)"
+            )
     return _with_robot(result, loaded, candidate)
 
 
@@ -477,13 +532,18 @@ def _with_robot(result: PlanResult, scene: Scene, scene_path: Path) -> View:
     config, robot_path = load_robot_config(
         scene.robot, relative_to=scene_path.parent, source=scene_path
     )
-    digest = content_digest(config)
-    if result.robot_sha256 is not None and digest != result.robot_sha256:
+    if config.name != result.robot:
         raise ConfigError(
-            f"the robot changed since it was planned: {robot_path} has sha256 {digest[:12]}, "
-            f"the result was planned with {result.robot_sha256[:12]}"
+            f"the scene's robot {robot_path} is '{config.name}', the result's is '{result.robot}'"
         )
-    return View(scene, scene_path, RobotModel(config, robot_path))
+    robot = RobotModel(config, robot_path)
+    if result.robot_sha256 is not None and robot.digest() != result.robot_sha256:
+        raise ConfigError(
+            f"the robot changed since it was planned: {robot_path} (with its URDF and SRDF) "
+            f"has sha256 {robot.digest()[:12]}, the result was planned with "
+            f"{result.robot_sha256[:12]}"
+        )
+    return View(scene, scene_path, robot)
 
 
 def write_replay(problem: Problem, result: PlanResult, out: Path, fps: float = DEFAULT_FPS) -> Page:
@@ -503,12 +563,11 @@ def replay(
 ) -> Page:
     """``hsplan replay``: the page replaying a result file, written to ``out``."""
     result = load_result(result_file)
-    if result.path is None:
-        raise HsplanError(
-            f"the result of {result.scene} / {result.planner} (status {result.status.value}) "
-            "holds no path to replay",
-            source=result_file,
-        )
-    page = replay_page(view_of(result, scene), result, fps)
+    _require_path(result, result_file)
+    view = view_of(result, scene)
+    check_distinct(
+        {"--html": out}, {"the result file": result_file, "the scene file": view.scene_path}
+    )
+    page = replay_page(view, result, fps, source=result_file)
     write_atomic(out, page.text)
     return page

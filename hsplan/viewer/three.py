@@ -256,7 +256,9 @@ class Document:
 
     @staticmethod
     def _path(path: str) -> str:
-        return "/meshcat/" + path.strip("/")
+        """A path under the scene's ``/meshcat`` node; one starting with ``/`` is absolute
+        (meshcat's own nodes: ``/Grid``, ``/Axes``, ``/Cameras``...)."""
+        return path if path.startswith("/") else "/meshcat/" + path.strip("/")
 
     def _send(self, command: dict[str, Any]) -> None:
         self._commands.append(_umsgpack().packb(command))
@@ -320,10 +322,12 @@ class Document:
         """The self-contained page: meshcat's viewer inlined, then every command."""
         blobs = ",\n".join(json.dumps(base64.b64encode(c).decode("ascii")) for c in self._commands)
         view = {"position": camera.position, "target": camera.target, "far": camera.far}
+        # The bundle is inlined in a <script> element, which the first "</script" would end.
+        script = viewer_script().replace("</script", "<\\/script")
         return _PAGE.format(
             title=html.escape(title),
             caption=caption,
-            viewer=viewer_script(),
+            viewer=script,
             commands=blobs,
             camera=json.dumps(view),
         )
@@ -405,15 +409,19 @@ hsplanCommands.forEach(function (blob) {{
   viewer.controls.update();
   viewer.set_dirty();
 }})({camera});
-// page.html#t=2.5 opens paused at 2.5 s of the animation.
-(function (match) {{
-  if (match && viewer.animator.actions.length) {{
-    var time = parseFloat(match[1]);
+// page.html#t=2.5 opens paused at 2.5 s of the animation (and a new #t= seeks again).
+function hsplanSeek() {{
+  var match = /[#&]t=([0-9]*\\.?[0-9]+)/.exec(window.location.hash);
+  var time = match ? parseFloat(match[1]) : NaN;
+  if (isFinite(time) && viewer.animator.actions.length) {{
+    time = Math.min(time, viewer.animator.duration);
     viewer.animator.pause();
     viewer.animator.seek(time);
     viewer.animator.display_progress(time);
   }}
-}})(/[#&]t=([0-9.]+)/.exec(window.location.hash));
+}}
+hsplanSeek();
+window.addEventListener("hashchange", hsplanSeek);
 </script>
 </body>
 </html>

@@ -63,9 +63,7 @@ def build_shape(
         geometry = coal.Cylinder(obstacle.radius, obstacle.length)
         return Shape(obstacle.name, geometry, pose, "cylinder", half, zero)
     assert isinstance(obstacle, MeshObstacle)
-    path = Path(obstacle.file)
-    if not path.is_absolute() and scene_dir is not None:
-        path = scene_dir / path
+    path = obstacle.resolve(scene_dir)
     where = f"obstacle '{obstacle.name}': field 'file': mesh file {path}"
     if not path.is_file():
         raise ConfigError(f"{where} {not_a_file(path)}", source=source)
