@@ -443,7 +443,10 @@ def test_regions_html(tmp_path: Path) -> None:
     assert columns > 0 and len(positions) == 3 * 20 * columns
     material = cells["object"]["materials"][0]
     assert material["transparent"] and material["opacity"] < 1
-    assert any(c.get("path", "").startswith("/meshcat/regions/gvg/") for c in commands)
+    (gvg,) = [c for c in commands if c.get("path") == "/meshcat/regions/gvg"]
+    assert gvg["object"]["object"]["type"] == "LineSegments"
+    segments = gvg["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+    assert len(segments) > 0 and len(segments) % 6 == 0
     assert any(c.get("path") == "/meshcat/robot" for c in commands)
 
 

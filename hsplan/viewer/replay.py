@@ -51,6 +51,7 @@ from hsplan.viewer.three import (
     ObjectTree,
     box_geometry,
     buffer_geometry,
+    column_major,
     cylinder_geometry,
     sphere_geometry,
 )
@@ -267,28 +268,58 @@ def _quaternions(rotations: np.ndarray) -> np.ndarray:
     from scipy.spatial.transform import Rotation
 
     quats = Rotation.from_matrix(rotations).as_quat()  # (x, y, z, w)
-    for k in range(1, len(quats)):
-        if np.dot(quats[k], quats[k - 1]) < 0:
-            quats[k] = -quats[k]
+    # q and -q are one rotation; flip so that neighbours agree (three.js slerps between them).
+    turns = np.einsum("ij,ij->i", quats[1:], quats[:-1]) < 0
+    quats[1:] *= np.cumprod(np.where(turns, -1.0, 1.0))[:, None]
     return quats
+
+
+#: The target frame's arrows: three.js cylinders (axis y) turned along x, y and z.
+_ARROWS = (
+    ((0.9, 0.1, 0.1), np.array([[0, 1, 0], [-1, 0, 0], [0, 0, 1.0]])),
+    ((0.1, 0.75, 0.1), np.eye(3)),
+    ((0.1, 0.2, 0.9), Y_TO_Z[:3, :3]),
+)
 
 
 def _add_world(doc: Document, view: View) -> Camera:
     """Floor, obstacles and the target frame; the camera that frames the workspace."""
     ws = view.scene.workspace
-    tree = doc.tree()
     size = (ws.x[1] - ws.x[0], ws.y[1] - ws.y[0], 0.01)
+    centre = np.array([0.5 * (ws.x[0] + ws.x[1]), 0.5 * (ws.y[0] + ws.y[1]), 0.0])
+    tree = doc.tree()
     floor = np.eye(4)
-    floor[:3, 3] = (0.5 * (ws.x[0] + ws.x[1]), 0.5 * (ws.y[0] + ws.y[1]), -0.006)
-    nodes = [
-        tree.mesh(
-            tree.geometry("floor", lambda: box_geometry(size)),
-            tree.material(FLOOR_COLOR, kind="MeshLambertMaterial"),
-            floor,
-        )
-    ]
-    doc.set_object("floor", tree, tree.group(nodes, "floor"))
+    floor[:3, 3] = centre - np.array([0.0, 0.0, 0.006])
+    geometry = tree.geometry("floor", lambda: box_geometry(size))
+    material = tree.material(FLOOR_COLOR, kind="MeshLambertMaterial")
+    doc.set_object("floor", tree, tree.group([tree.mesh(geometry, material, floor)], "floor"))
+    _add_obstacles(doc, view)
+    tree = doc.tree()
+    arrow = tree.geometry("arrow", lambda: cylinder_geometry(0.008, 0.15))
+    axes = []
+    for axis, (color, turn) in enumerate(_ARROWS):
+        local = np.eye(4)
+        local[:3, :3] = turn
+        local[axis, 3] = 0.075
+        axes.append(tree.mesh(arrow, tree.material(color), local))
+    doc.set_object("target", tree, tree.group(axes, "target", view.target))
+    # Meshcat's 20 m grid centred on the workspace; its world axes hidden (the target frame
+    # has the same colours).
+    middle = np.eye(4)
+    middle[:2, 3] = centre[:2]
+    doc.set_transform("/Grid", middle)
+    doc.set_property("/Axes", "visible", False)
+    look = centre + np.array([0.0, 0.0, 0.4])
+    eye = look + max(size[0], size[1]) * np.array([-0.1, -0.7, 0.55])
+    return Camera(
+        (float(eye[0]), float(eye[1]), float(eye[2])),
+        (float(look[0]), float(look[1]), float(look[2])),
+        far=float(max(100.0, 4 * max(size[0], size[1]))),
+    )
 
+
+def _add_obstacles(doc: Document, view: View) -> None:
+    """Every obstacle, named, placed as in the scene (meshes decimated)."""
     tree = doc.tree()
     material = tree.material(OBSTACLE_COLOR)
     scene_dir = view.scene_path.parent if view.scene_path else None
@@ -299,45 +330,21 @@ def _add_world(doc: Document, view: View) -> Camera:
         if not parts and is_mesh(shape.geometry):
             make = partial(_mesh_geometry, decimate(mesh_of(shape.geometry)))
             parts = [(tree.geometry(("obstacle", obstacle.name), make), np.eye(4))]
-        group = [tree.mesh(uuid, material, local) for uuid, local in parts]
-        node = tree.group(group, matrix=shape.pose)
-        node["name"] = obstacle.name
+        node = tree.group([tree.mesh(uuid, material, local) for uuid, local in parts])
+        node.update(name=obstacle.name, matrix=column_major(shape.pose))
         nodes.append(node)
     doc.set_object("obstacles", tree, tree.group(nodes, "obstacles"))
 
-    tree = doc.tree()
-    axes = []
-    arrow = tree.geometry("arrow", lambda: cylinder_geometry(0.008, 0.15))
-    for axis, color in enumerate(((0.9, 0.1, 0.1), (0.1, 0.75, 0.1), (0.1, 0.2, 0.9))):
-        local = np.eye(4)
-        # The cylinder's axis (y in three.js) along x, y or z of the target frame.
-        turn = {0: np.array([[0, 1, 0], [-1, 0, 0], [0, 0, 1.0]]), 1: np.eye(3), 2: Y_TO_Z[:3, :3]}
-        local[:3, :3] = turn[axis]
-        local[axis, 3] = 0.075
-        axes.append(tree.mesh(arrow, tree.material(color), local))
-    doc.set_object("target", tree, tree.group(axes, "target", view.target))
 
-    # Meshcat's 20 m grid centred on the workspace; its world axes hidden (the target frame
-    # has the same colours).
-    middle = np.eye(4)
-    middle[:2, 3] = floor[:2, 3]
-    doc.set_transform("/Grid", middle)
-    doc.set_property("/Axes", "visible", False)
-    centre = np.array([0.5 * (ws.x[0] + ws.x[1]), 0.5 * (ws.y[0] + ws.y[1]), 0.4])
-    extent = max(size[0], size[1])
-    eye = centre + extent * np.array([-0.1, -0.7, 0.55])
-    return Camera(
-        tuple(float(v) for v in eye),  # type: ignore[arg-type]
-        tuple(float(v) for v in centre),  # type: ignore[arg-type]
-        far=float(max(100.0, 4 * extent)),
-    )
-
-
-def _add_line(doc: Document, path: str, points: np.ndarray, color: tuple[float, ...]) -> None:
+def _add_line(
+    doc: Document, path: str, points: np.ndarray, color: tuple[float, ...], kind: str = "Line"
+) -> None:
+    """A polyline through ``points`` (n, 3), or with ``kind="LineSegments"`` segments
+    between consecutive pairs of them."""
     tree = doc.tree()
     geometry = tree.geometry(path, lambda: buffer_geometry(points))
     material = tree.material(color, kind="LineBasicMaterial")
-    doc.set_object(path, tree, tree.mesh(geometry, material, kind="Line"))
+    doc.set_object(path, tree, tree.mesh(geometry, material, kind=kind))
 
 
 # --- pages ------------------------------------------------------------------------------------
@@ -448,14 +455,12 @@ def regions_page(view: View, regions: ManipulationRegions, start: np.ndarray) ->
             (1.0, 1.0, 1.0), 0.45, kind="MeshLambertMaterial", vertex_colors=True
         )
         doc.set_object("regions/cells", tree, tree.mesh(geometry, material))
-    for k, edge in enumerate(regions.gvg_edges):
-        points = regions.gvg_points[edge]
-        _add_line(
-            doc,
-            f"regions/gvg/edge{k}",
-            np.column_stack([points, np.full(len(points), 0.015)]),
-            (0.1, 0.1, 0.1),
-        )
+    # The GVG's polylines as one set of segments (pairs of consecutive points).
+    pairs = [np.column_stack([e[:-1], e[1:]]).ravel() for e in regions.gvg_edges if len(e) > 1]
+    if pairs:
+        xy = regions.gvg_points[np.concatenate(pairs)]
+        points = np.column_stack([xy, np.full(len(xy), 0.015)])
+        _add_line(doc, "regions/gvg", points, (0.1, 0.1, 0.1), kind="LineSegments")
     cells = int((share > 0).sum())
     caption = (
         f"<b>{html.escape(view.scene.name)}</b>: manipulation regions R_m on "
