@@ -19,8 +19,9 @@ from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
 from hsplan.cli import app
+from hsplan.config.base import content_digest
 from hsplan.config.data import bundled_scenes
-from hsplan.config.loading import load_scene
+from hsplan.config.loading import load_robot_config, load_scene
 from hsplan.robot.ik import pose_error
 from hsplan.robot.metric import difference
 from hsplan.robot.model import RobotModel
@@ -310,6 +311,13 @@ def test_a_changed_scene_or_robot_is_refused(p3_replay: tuple[Path, Path], tmp_p
     same.write_text("# moved here\n" + (SCENES / "p3_shelf.yaml").read_text())
     result = runner.invoke(app, ["replay", str(out), "--scene", str(same), "--html", str(page)])
     assert result.exit_code == 0, result.output
+    # A result written before digests covered the URDF and SRDF: accepted, with a warning.
+    config, _ = load_robot_config("pr2_right_arm")
+    legacy = tmp_path / "legacy.json"
+    legacy.write_text(json.dumps({**data, "robot_sha256": content_digest(config)}))
+    result = runner.invoke(app, ["replay", str(legacy), "--html", str(page)])
+    assert result.exit_code == 0, result.output
+    assert "predates digests of its URDF and SRDF" in result.stderr
     # A robot config that changed since planning.
     robot = tmp_path / "robot.json"
     robot.write_text(json.dumps({**data, "robot_sha256": "0" * 64}))

@@ -26,6 +26,7 @@ import coal
 import numpy as np
 from pydantic import ValidationError
 
+from hsplan.config.base import content_digest
 from hsplan.config.data import bundled_scenes
 from hsplan.config.loading import load_robot_config, load_scene
 from hsplan.config.scene import Scene
@@ -518,18 +519,14 @@ def view_of(result: PlanResult, scene: Path | None = None) -> View:
             f"{candidate} is scene '{loaded.name}', the result is of scene '{result.scene}'"
             + ("; give that scene with --scene" if scene is None else "")
         )
-    if result.scene_sha256 is None:
-        warnings.warn(
-            f"the result records no scene digest: {candidate} is used unchecked", stacklevel=2
-        )
-    else:
-        digest = loaded.digest(candidate)
-        if digest != result.scene_sha256:
-            raise ConfigError(
-                f"the scene changed since it was planned: {candidate} (with its mesh files) "
-                f"has sha256 {digest[:12]}, the result was planned on "
-                f"{result.scene_sha256[:12]}; replay it with the scene as planned (--scene)"
-            )
+    _check_digest(
+        "scene",
+        candidate,
+        result.scene_sha256,
+        loaded.digest(candidate),
+        content_digest(loaded),
+        "its mesh files",
+    )
     return _with_robot(result, loaded, candidate)
 
 
@@ -542,13 +539,33 @@ def _with_robot(result: PlanResult, scene: Scene, scene_path: Path) -> View:
             f"the scene's robot {robot_path} is '{config.name}', the result's is '{result.robot}'"
         )
     robot = RobotModel(config, robot_path)
-    if result.robot_sha256 is not None and robot.digest() != result.robot_sha256:
-        raise ConfigError(
-            f"the robot changed since it was planned: {robot_path} (with its URDF and SRDF) "
-            f"has sha256 {robot.digest()[:12]}, the result was planned with "
-            f"{result.robot_sha256[:12]}"
-        )
+    digests = (robot.digest(), content_digest(config))
+    _check_digest("robot", robot_path, result.robot_sha256, *digests, "its URDF and SRDF")
     return View(scene, scene_path, robot)
+
+
+def _check_digest(
+    kind: str, file: Path, recorded: str | None, digest: str, content: str, files: str
+) -> None:
+    """Raise unless the ``kind`` file (with ``files``, which it names) is what the result
+    recorded. Results written before digests covered ``files`` recorded ``content``, the
+    digest of the file's content alone: accepted, with a warning that ``files`` go unchecked;
+    results without a digest are accepted with a warning."""
+    if recorded == digest:
+        return
+    if recorded is None or recorded == content:
+        warnings.warn(
+            f"the result records no {kind} digest: {file} is used unchecked"
+            if recorded is None
+            else f"the result's {kind} digest predates digests of {files}: they go unchecked",
+            stacklevel=3,
+        )
+        return
+    hint = f"; replay it with the {kind} as planned (--scene)" if kind == "scene" else ""
+    raise ConfigError(
+        f"the {kind} changed since it was planned: {file} (with {files}) has sha256 "
+        f"{digest[:12]}, the result was planned with {recorded[:12]}{hint}"
+    )
 
 
 def write_replay(problem: Problem, result: PlanResult, out: Path, fps: float = DEFAULT_FPS) -> Page:

@@ -28,7 +28,6 @@ from hsplan.errors import HsplanError
 
 #: msgpack extension codes of meshcat's decoder (msgpack-lite's typed arrays).
 _EXT_CODES: dict[np.dtype[Any], tuple[int, str]] = {
-    np.dtype(np.uint8): (0x12, "Uint8Array"),
     np.dtype(np.uint16): (0x14, "Uint16Array"),
     np.dtype(np.uint32): (0x16, "Uint32Array"),
     np.dtype(np.float32): (0x17, "Float32Array"),
@@ -71,25 +70,26 @@ def viewer_script() -> str:
     raise HsplanError(_MISSING_EXTRA)
 
 
-def typed_array(values: np.ndarray) -> Any:
-    """An array as a msgpack extension value meshcat decodes into a typed array; float64
-    becomes float32, integer arrays the smallest unsigned type that holds them."""
+def _compact(values: np.ndarray) -> np.ndarray:
+    """Floats as float32, integers (non-negative) as the smallest unsigned type holding them."""
     values = np.ascontiguousarray(values)
     if values.dtype.kind == "f":
-        values = values.astype(np.float32)
-    elif values.dtype.kind in "iu":
-        top = int(values.max()) if values.size else 0
-        values = values.astype(np.uint16 if top < 2**16 else np.uint32)
+        return values.astype(np.float32)
+    top = int(values.max()) if values.size else 0
+    return values.astype(np.uint16 if top < 2**16 else np.uint32)
+
+
+def typed_array(values: np.ndarray) -> Any:
+    """An array as a msgpack extension value meshcat decodes into a typed array
+    (:func:`_compact` types)."""
+    values = _compact(values)
     code, _ = _EXT_CODES[values.dtype]
     return _umsgpack().Ext(code, values.tobytes())
 
 
-def _array_type(values: np.ndarray) -> str:
-    """The three.js name of the typed array :func:`typed_array` makes of ``values``."""
-    if values.dtype.kind == "f":
-        return "Float32Array"
-    top = int(values.max()) if values.size else 0
-    return "Uint16Array" if top < 2**16 else "Uint32Array"
+def _typed(values: np.ndarray) -> dict[str, Any]:
+    """A three.js typed-array field: the array and its type's name."""
+    return {"type": _EXT_CODES[_compact(values).dtype][1], "array": typed_array(values)}
 
 
 def column_major(matrix: Matrix) -> list[float]:
@@ -201,16 +201,11 @@ def buffer_geometry(
     attributes: dict[str, Any] = {}
     for name, values in (("position", positions), ("normal", normals), ("color", colors)):
         if values is not None:
-            attributes[name] = {
-                "itemSize": 3,
-                "type": "Float32Array",
-                "array": typed_array(np.asarray(values, dtype=np.float32).reshape(-1, 3)),
-                "normalized": False,
-            }
+            flat = np.asarray(values, dtype=np.float32).reshape(-1, 3)
+            attributes[name] = {"itemSize": 3, **_typed(flat), "normalized": False}
     data: dict[str, Any] = {"attributes": attributes}
     if index is not None:
-        flat = np.asarray(index).ravel()
-        data["index"] = {"type": _array_type(flat), "array": typed_array(flat)}
+        data["index"] = _typed(np.asarray(index).ravel())
     return {"type": "BufferGeometry", "data": data}
 
 
