@@ -48,11 +48,11 @@ def replay(
     result's sha256 digests: a scene or robot changed since planning is refused (exit 2), as
     is a result without a path.
     """
-    from hsplan.viewer.replay import replay as write_replay
-    from hsplan.viewer.three import require_viewer
-
     out = html if html is not None else result.with_suffix(".html")
     with interruptible("nothing written"), user_errors():
+        from hsplan.viewer.replay import replay as write_replay
+        from hsplan.viewer.three import require_viewer
+
         require_viewer()
         check_output(out, "--html")
         page = write_replay(result, out, scene=scene, fps=fps)
