@@ -133,9 +133,7 @@ def build_problem(
             f"field 'start': the start configuration collides: {pairs}{more}", source=path
         )
 
-    goal_pose = np.eye(4)
-    goal_pose[:3, :3] = scene.goal.orientation.matrix()
-    goal_pose[:3, 3] = scene.goal.position
+    goal_pose = scene.goal.pose()
     gx, gy = scene.goal.position[:2]
     reach = checker.reach_radius
     wx, wy = scene.workspace.x, scene.workspace.y

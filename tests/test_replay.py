@@ -113,11 +113,7 @@ def test_one_frame_per_interpolated_state_from_start_to_goal(
 
 
 def _goal_pose(scene: str) -> np.ndarray:
-    goal = load_scene(SCENES / f"{scene}.yaml").goal
-    pose = np.eye(4)
-    pose[:3, :3] = goal.orientation.matrix()
-    pose[:3, 3] = goal.position
-    return pose
+    return load_scene(SCENES / f"{scene}.yaml").goal.pose()
 
 
 def test_long_paths_play_faster_within_the_frame_cap(pr2: RobotModel) -> None:

@@ -123,6 +123,13 @@ class Goal(Frozen):
         "if omitted, one is found by inverse kinematics.",
     )
 
+    def pose(self) -> np.ndarray:
+        """p_goal as a 4x4 transform in the world frame."""
+        pose = np.eye(4)
+        pose[:3, :3] = self.orientation.matrix()
+        pose[:3, 3] = self.position
+        return pose
+
 
 class Scene(Frozen):
     """A mobile manipulation problem: where the robot is, what is around it, what it must reach."""

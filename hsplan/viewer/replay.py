@@ -56,7 +56,7 @@ from hsplan.viewer.three import (
     cylinder_geometry,
     sphere_geometry,
 )
-from hsplan.world.shapes import build_shape
+from hsplan.world.shapes import Shape, build_shape
 
 if TYPE_CHECKING:
     from hsplan.problem import Problem
@@ -85,23 +85,18 @@ REGION_COLORS = ((0.25, 0.45, 0.95), (0.9, 0.25, 0.2), (0.6, 0.3, 0.75))
 
 @dataclass(frozen=True)
 class View:
-    """What a page shows besides the path: the scene and the robot."""
+    """What a page shows besides the path: the scene (its obstacles as shapes, in the
+    scene's order) and the robot."""
 
     scene: Scene
     scene_path: Path | None
     robot: RobotModel
+    shapes: tuple[Shape, ...]
 
     @classmethod
     def of(cls, problem: Problem) -> View:
-        return cls(problem.scene, problem.scene_path, problem.robot)
-
-    @property
-    def target(self) -> np.ndarray:
-        """p_goal, 4x4 in the world frame."""
-        pose = np.eye(4)
-        pose[:3, :3] = self.scene.goal.orientation.matrix()
-        pose[:3, 3] = self.scene.goal.position
-        return pose
+        """The problem's scene and robot, with the shapes its collision checker was built of."""
+        return cls(problem.scene, problem.scene_path, problem.robot, tuple(problem.checker.shapes))
 
 
 @dataclass(frozen=True)
@@ -303,7 +298,7 @@ def _add_world(doc: Document, view: View) -> Camera:
         local[:3, :3] = turn
         local[axis, 3] = 0.075
         axes.append(tree.mesh(arrow, tree.material(color), local))
-    doc.set_object("target", tree, tree.group(axes, "target", view.target))
+    doc.set_object("target", tree, tree.group(axes, "target", view.scene.goal.pose()))
     # Meshcat's 20 m grid centred on the workspace; its world axes hidden (the target frame
     # has the same colours).
     middle = np.eye(4)
@@ -323,16 +318,14 @@ def _add_obstacles(doc: Document, view: View) -> None:
     """Every obstacle, named, placed as in the scene (meshes decimated)."""
     tree = doc.tree()
     material = tree.material(OBSTACLE_COLOR)
-    scene_dir = view.scene_path.parent if view.scene_path else None
     nodes = []
-    for obstacle in view.scene.obstacles:
-        shape = build_shape(obstacle, scene_dir, view.scene_path)
+    for shape in view.shapes:
         parts = _primitive(tree, shape.geometry)
         if not parts and is_mesh(shape.geometry):
             make = partial(_mesh_geometry, decimate(mesh_of(shape.geometry)))
-            parts = [(tree.geometry(("obstacle", obstacle.name), make), np.eye(4))]
+            parts = [(tree.geometry(("obstacle", shape.name), make), np.eye(4))]
         node = tree.group([tree.mesh(uuid, material, local) for uuid, local in parts])
-        node.update(name=obstacle.name, matrix=column_major(shape.pose))
+        node.update(name=shape.name, matrix=column_major(shape.pose))
         nodes.append(node)
     doc.set_object("obstacles", tree, tree.group(nodes, "obstacles"))
 
@@ -541,7 +534,8 @@ def _with_robot(result: PlanResult, scene: Scene, scene_path: Path) -> View:
     robot = RobotModel(config, robot_path)
     digests = (robot.digest(), content_digest(config))
     _check_digest("robot", robot_path, result.robot_sha256, *digests, "its URDF and SRDF")
-    return View(scene, scene_path, robot)
+    shapes = tuple(build_shape(o, scene_path.parent, scene_path) for o in scene.obstacles)
+    return View(scene, scene_path, robot, shapes)
 
 
 def _check_digest(
