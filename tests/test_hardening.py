@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -411,9 +412,10 @@ def test_sigint_while_loading_writes_nothing(tmp_path: Path) -> None:
     _no_temporaries(tmp_path)
 
 
-def test_library_interruption_is_reported_not_raised() -> None:
-    """A stop request reaches the engine through the flag, between batches."""
-    from hsplan.planning import Budget, PlanStatus, plan
+def _plan_with_sigint(planner: str, *, after: int) -> tuple[Any, list[object]]:
+    """Problem 1 planned (seed 2) with a SIGINT to this process at the ``after``-th progress
+    report: the result and the progress reports received."""
+    from hsplan.planning import Budget, plan
     from hsplan.problem import load_problem
 
     problem = load_problem(SCENES / "p1_table.yaml", seed=0)
@@ -421,12 +423,18 @@ def test_library_interruption_is_reported_not_raised() -> None:
 
     def send_sigint_once(progress: object) -> None:
         calls.append(progress)
-        if len(calls) == 30:
+        if len(calls) == after:
             os.kill(os.getpid(), signal.SIGINT)
 
-    result = plan(
-        problem, "coupled", Budget(max_samples=200_000), seed=2, observer=send_sigint_once
-    )
+    budget = Budget(max_samples=200_000)
+    return plan(problem, planner, budget, seed=2, observer=send_sigint_once), calls
+
+
+def test_library_interruption_is_reported_not_raised() -> None:
+    """A stop request reaches the engine through the flag, between batches."""
+    from hsplan.planning import PlanStatus
+
+    result, calls = _plan_with_sigint("coupled", after=30)
     assert result.status is PlanStatus.INTERRUPTED and result.stopped_by == "interrupt"
     assert result.counters.samples < 200_000
     assert len(calls) in (30, 31), "stopped at the next batch"
@@ -621,20 +629,9 @@ def test_stop_requests_nest_and_a_second_signal_raises() -> None:
 
 
 def test_one_ctrl_c_stops_every_stage_of_the_decoupled_planner() -> None:
-    from hsplan.planning import Budget, PlanStatus, plan
-    from hsplan.problem import load_problem
+    from hsplan.planning import PlanStatus
 
-    problem = load_problem(SCENES / "p1_table.yaml", seed=0)
-    calls = []
-
-    def send_sigint_once(progress: object) -> None:
-        calls.append(progress)
-        if len(calls) == 10:
-            os.kill(os.getpid(), signal.SIGINT)
-
-    result = plan(
-        problem, "decoupled", Budget(max_samples=200_000), seed=2, observer=send_sigint_once
-    )
+    result, _ = _plan_with_sigint("decoupled", after=10)
     assert result.status is PlanStatus.INTERRUPTED
     assert [s.name for s in result.stages or []] == ["base"], "no stage after the interrupted one"
     assert result.stages is not None and result.stages[0].stopped_by == "interrupt"
