@@ -6,19 +6,37 @@ and a Ctrl-C during it ends the command quietly with exit code 130, as during pl
 
 from __future__ import annotations
 
+import os
 import sys
 
 from hsplan.errors import EXIT_INTERRUPTED
 
 
 def main() -> None:
-    """Load the command line and run it."""
+    """Load the command line and run it. Commands turn a Ctrl-C into exit code 130 themselves;
+    one that comes before a command runs (while modules load, or while typer builds the
+    command line from the functions' signatures) ends here the same way."""
     try:
         from hsplan.cli import app
+
+        app()
     except KeyboardInterrupt:
         sys.stderr.write("interrupted: stopped while starting up; nothing written\n")
-        raise SystemExit(EXIT_INTERRUPTED) from None
-    app()
+        _exit_interrupted()
+    except SystemExit as done:
+        if done.code == EXIT_INTERRUPTED:
+            _exit_interrupted()
+        raise
+
+
+def _exit_interrupted() -> None:
+    """Exit with code 130 at once. CPython remembers a Ctrl-C that interrupted code run
+    through its C API (pinocchio's and coal's boost.python modules run some as they load) and
+    would then end the process by SIGINT at exit, although the interrupt was handled; every
+    ``with`` and ``finally`` has run by now, so nothing is left to clean up."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(EXIT_INTERRUPTED)
 
 
 if __name__ == "__main__":
