@@ -38,7 +38,6 @@ from hsplan.robot.metric import difference, wrap_angle
 from hsplan.robot.model import RobotModel
 from hsplan.viewer.meshes import (
     DECIMATION_CELL,
-    TriangleMesh,
     decimate,
     is_mesh,
     merged_boxes,
@@ -106,7 +105,6 @@ class Page:
     text: str  #: the HTML
     frames: int  #: animation frames
     duration: float  #: [s] of animation
-    triangles: int  #: robot mesh triangles after decimation
 
     @property
     def bytes(self) -> int:
@@ -185,7 +183,9 @@ def _primitive(tree: ObjectTree, geometry: object) -> list[tuple[str, np.ndarray
     return []
 
 
-def _mesh_geometry(mesh: TriangleMesh) -> dict[str, Any]:
+def _mesh_geometry(geometry: coal.BVHModelBase, cell: float = DECIMATION_CELL) -> dict[str, Any]:
+    """A coal mesh as a three.js geometry, decimated (called once per shared mesh)."""
+    mesh = decimate(mesh_of(geometry), cell)
     return buffer_geometry(mesh.vertices, mesh.triangles, normals=vertex_normals(mesh))
 
 
@@ -195,7 +195,6 @@ class RobotDrawing:
     def __init__(self, doc: Document, robot: RobotModel, cell: float = DECIMATION_CELL) -> None:
         self.robot = robot
         self.tree = doc.tree()
-        self.triangles = 0
         self.skipped: list[str] = []
         visual = robot.visual_model()
         children: dict[int, list[dict[str, Any]]] = {}
@@ -209,17 +208,12 @@ class RobotDrawing:
                     self.skipped.append(obj.name)
                     continue
                 key = ("mesh", obj.meshPath, tuple(np.round(obj.meshScale, 6)))
-                make = partial(self._mesh, obj.geometry, cell)
+                make = partial(_mesh_geometry, obj.geometry, cell)
                 parts = [(self.tree.geometry(key, make), np.eye(4))]
             nodes = [self.tree.mesh(uuid, material, placement @ local) for uuid, local in parts]
             children.setdefault(int(obj.parentJoint), []).extend(nodes)
         self.joints = sorted(children)
         self._children = children
-
-    def _mesh(self, geometry: coal.BVHModelBase, cell: float) -> dict[str, Any]:
-        mesh = decimate(mesh_of(geometry), cell)
-        self.triangles += len(mesh)
-        return _mesh_geometry(mesh)
 
     def add(self, doc: Document, q: np.ndarray, path: str = "robot") -> None:
         """The robot at configuration ``q``."""
@@ -322,7 +316,7 @@ def _add_obstacles(doc: Document, view: View) -> None:
     for shape in view.shapes:
         parts = _primitive(tree, shape.geometry)
         if not parts and is_mesh(shape.geometry):
-            make = partial(_mesh_geometry, decimate(mesh_of(shape.geometry)))
+            make = partial(_mesh_geometry, shape.geometry)
             parts = [(tree.geometry(("obstacle", shape.name), make), np.eye(4))]
         node = tree.group([tree.mesh(uuid, material, local) for uuid, local in parts])
         node.update(name=shape.name, matrix=column_major(shape.pose))
@@ -375,7 +369,7 @@ def replay_page(
             "(only meshes, boxes, spheres, cylinders and capsules are)",
             stacklevel=2,
         )
-    return Page(doc.html(title, camera, caption), len(states), motion.duration, robot.triangles)
+    return Page(doc.html(title, camera, caption), len(states), motion.duration)
 
 
 def _require_path(result: PlanResult, source: Path | None) -> None:

@@ -308,11 +308,6 @@ class Document:
             }
         )
 
-    @property
-    def commands(self) -> list[bytes]:
-        """The msgpack-encoded commands (for tests and tools that read a page back)."""
-        return list(self._commands)
-
     def html(self, title: str, camera: Camera, caption: str = "") -> str:
         """The self-contained page: meshcat's viewer inlined, then every command."""
         blobs = ",\n".join(json.dumps(base64.b64encode(c).decode("ascii")) for c in self._commands)
