@@ -55,3 +55,14 @@ postures:
   # 0.8 rad out, elbow and wrist bent a little in the horizontal plane). The robot is then
   # at least ~0.85 m wide in every heading (tucked: ~0.68 m), too wide for a 0.78 m corridor.
   side: [-0.8, 0.0, -1.57, -0.5, 0.0, -0.8, 0.0]
+# Limits for timing paths into trajectories (hsplan plan writes `trajectory`). The arm's
+# velocity limits are the URDF's (2.1-3.6 rad/s); the URDF has no acceleration limits, and
+# neither does its SRDF. The values below are conservative choices for a PR2 moving near
+# people and furniture (its omnidirectional base is rated to 1 m/s), not measured limits.
+limits:
+  base_linear_velocity: 0.5       # [m/s]
+  base_linear_acceleration: 0.5   # [m/s^2]
+  base_angular_velocity: 1.0      # [rad/s]
+  base_angular_acceleration: 1.0  # [rad/s^2]
+  arm_velocity_scale: 0.5         # half the URDF's joint velocity limits
+  arm_acceleration: 2.0           # [rad/s^2]

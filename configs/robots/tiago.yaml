@@ -219,3 +219,14 @@ disable_collisions:
   - [torso_lift_link, wheel_right_link]  # never in collision in 10000 samples
   - [wheel_left_link, wheel_right_link]  # never in collision in 10000 samples
   - [wrist_ft_link, wrist_ft_tool_link]  # adjacent
+# Limits for timing paths into trajectories (hsplan plan writes `trajectory`). The arm's
+# velocity limits are the URDF's (1.76-4.58 rad/s); the URDF has no acceleration limits. The
+# base values are conservative choices below PAL's rated 1 m/s for the TIAGo base, not
+# measured limits.
+limits:
+  base_linear_velocity: 0.5       # [m/s]
+  base_linear_acceleration: 0.5   # [m/s^2]
+  base_angular_velocity: 1.0      # [rad/s]
+  base_angular_acceleration: 1.0  # [rad/s^2]
+  arm_velocity_scale: 0.5         # half the URDF's joint velocity limits
+  arm_acceleration: 2.0           # [rad/s^2]

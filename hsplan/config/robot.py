@@ -60,6 +60,49 @@ class RegionSpheres(Frozen):
     )
 
 
+class MotionLimits(Frozen):
+    """Velocity and acceleration limits that time a path into a trajectory
+    (:mod:`hsplan.trajectory`).
+
+    The base's linear limits bound the speed and acceleration of its centre in the plane
+    (applied per axis as limit / sqrt(2), so that the norm never exceeds them); its angular
+    limits bound the heading's rate. Arm joints move at most at their URDF velocity limit,
+    scaled by ``arm_velocity_scale``, and accelerate at most at ``arm_acceleration`` (a URDF
+    carries no acceleration limits); ``arm_velocity`` and ``arm_accelerations`` override single
+    joints (a velocity above the URDF's is refused when the robot loads).
+    """
+
+    base_linear_velocity: PositiveFloat = Field(
+        default=0.5, description="Largest speed of the base in the plane [m/s]."
+    )
+    base_linear_acceleration: PositiveFloat = Field(
+        default=0.5, description="Largest acceleration of the base in the plane [m/s^2]."
+    )
+    base_angular_velocity: PositiveFloat = Field(
+        default=1.0, description="Largest turning rate of the base [rad/s]."
+    )
+    base_angular_acceleration: PositiveFloat = Field(
+        default=1.0, description="Largest angular acceleration of the base [rad/s^2]."
+    )
+    arm_velocity_scale: float = Field(
+        default=1.0,
+        gt=0.0,
+        le=1.0,
+        description="Share of each arm joint's URDF velocity limit that is used, (0, 1].",
+    )
+    arm_acceleration: PositiveFloat = Field(
+        default=2.0, description="Largest acceleration of every arm joint [rad/s^2 or m/s^2]."
+    )
+    arm_velocity: dict[str, PositiveFloat] = Field(
+        default_factory=dict,
+        description="Velocity limit of single arm joints [rad/s or m/s], at most the URDF's.",
+    )
+    arm_accelerations: dict[str, PositiveFloat] = Field(
+        default_factory=dict,
+        description="Acceleration limit of single arm joints [rad/s^2 or m/s^2].",
+    )
+
+
 class RobotConfig(Frozen):
     """A mobile manipulator: planar base + one planned arm, everything else locked."""
 
@@ -96,6 +139,10 @@ class RobotConfig(Frozen):
         "(default: all arm joints at 0, clipped into their limits).",
     )
     region_spheres: RegionSpheres = Field(default_factory=RegionSpheres)
+    limits: MotionLimits = Field(
+        default_factory=MotionLimits,
+        description="Velocity and acceleration limits for timing paths into trajectories.",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> RobotConfig:
@@ -116,6 +163,13 @@ class RobotConfig(Frozen):
             )
         if self.metric_weights is not None and len(self.metric_weights) != n + 3:
             raise ValueError(f"metric_weights: expected {n + 3} values (x, y, theta, arm)")
+        for field in ("arm_velocity", "arm_accelerations"):
+            unknown = sorted(set(getattr(self.limits, field)) - set(self.arm_joints))
+            if unknown:
+                raise ValueError(
+                    f"limits.{field} names joints that are not arm joints: {', '.join(unknown)}; "
+                    f"valid choices: {', '.join(self.arm_joints)}"
+                )
         overlap = set(self.arm_joints) & set(self.locked_joints)
         if overlap:
             raise ValueError(

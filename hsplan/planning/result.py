@@ -92,6 +92,10 @@ class Counters(Record):
     time_regions: float = 0.0  #: region identification (part of time_setup)
     time_bookkeeping: float = 0.0  #: the rest: roadmap growth, edge costs, heuristic values
     time_total: float = 0.0  #: everything, from the planner's start (regions included)
+    #: path simplification after planning [s] (not part of ``time_total``, which is planning)
+    time_simplify: float = 0.0
+    #: time parameterization after simplification [s] (not part of ``time_total``)
+    time_trajectory: float = 0.0
 
     @classmethod
     def total(cls, parts: list[Counters]) -> Counters:
@@ -127,6 +131,26 @@ class PlanPath(Record):
 
     joint_names: list[str]
     waypoints: list[list[float]]
+
+
+class Trajectory(Record):
+    """The path timed under the robot's velocity and acceleration limits
+    (:mod:`hsplan.trajectory`), sampled at a fixed rate; ``hsplan export`` writes it as CSV,
+    JSON or a ``trajectory_msgs/JointTrajectory``-shaped YAML.
+
+    It starts at the start and ends at the path's goal configuration, both at rest. Angles of
+    wrapping entries (base heading, continuous joints) are in [-pi, pi), as in ``path``:
+    differentiate them on the circle.
+    """
+
+    joint_names: list[str]  #: as ``path.joint_names``: base_x, base_y, base_theta, arm joints
+    time: list[float]  #: [s] from 0, increasing; the last entry is ``duration``
+    positions: list[list[float]]  #: (n, dof) [m] or [rad]
+    velocities: list[list[float]]  #: (n, dof) [m/s] or [rad/s]
+    accelerations: list[list[float]]  #: (n, dof) [m/s^2] or [rad/s^2]
+    velocity_limits: list[float]  #: (dof,) applied limit of each entry [m/s] or [rad/s]
+    acceleration_limits: list[float]  #: (dof,) applied limit of each entry [m/s^2], [rad/s^2]
+    duration: float  #: [s]
 
 
 class RegionStats(Record):
@@ -186,10 +210,18 @@ class PlanResult(Record):
     status: PlanStatus
     message: str = ""
     initial_solution_time: float | None = None  #: [s]
+    #: cost of ``path``: the simplified path when simplification ran, else the planner's own
     final_cost: float | None = None
     cost_trace: list[CostPoint] = Field(default_factory=list)
     counters: Counters = Field(default_factory=Counters)
+    #: what to execute: the planner's path after simplification (``raw_path`` without it)
     path: PlanPath | None = None
+    #: the planner's own path and cost, before simplification (the paper's tables compare
+    #: these); equal to ``path`` / ``final_cost`` when simplification was off (``--raw``)
+    raw_path: PlanPath | None = None
+    raw_cost: float | None = None
+    #: ``path`` timed under the robot's limits (None: no path, or timing was not asked for)
+    trajectory: Trajectory | None = None
     verification_resolution: float | None = None  #: resolution of the final path re-check
     regions: RegionStats | None = None  #: region-guided planners only
     stopped_by: StopReason | None = None  #: why planning stopped (None: it never started)
