@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon, Rectangle
 
 from hsplan.io import write_atomic
@@ -20,6 +21,8 @@ from hsplan.planning.result import PlanResult
 from hsplan.problem import Problem
 
 if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+
     from hsplan.regions.regions import ManipulationRegions
 
 
@@ -61,6 +64,9 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
     fig, ax = _room_figure(problem)
     xy = result._vertex_xy
     tags = result._vertex_tags
+    # Legend entries at the legend's size, whatever size the plot draws them: no one
+    # markerscale fits both the 2 pt vertex dots and the 9-14 pt markers.
+    handles: list[Artist] = []
     if result.regions is not None and xy is not None and tags is not None and len(xy):
         # A region-guided planner: vertices coloured by region, as the paper's Fig. 4.
         rng = np.random.default_rng(0)  # thins the scatter only; the plan is not touched
@@ -68,7 +74,8 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
             points = xy[tags == tag]
             if len(points) > 12000:
                 points = points[rng.choice(len(points), 12000, replace=False)]
-            ax.scatter(points[:, 0], points[:, 1], s=2, color=colour, alpha=0.35, lw=0, label=label)
+            ax.scatter(points[:, 0], points[:, 1], s=2, color=colour, alpha=0.35, lw=0)
+            handles.append(_marker("o", colour, label, alpha=0.6))
     elif xy is not None and len(xy):
         bins = [np.arange(ws.x[0], ws.x[1] + cell, cell), np.arange(ws.y[0], ws.y[1] + cell, cell)]
         density, xe, ye = np.histogram2d(xy[:, 0], xy[:, 1], bins=bins)
@@ -95,14 +102,28 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
             scale=25,
             width=0.004,
         )
-    ax.plot(*problem.start[:2], "o", color="tab:green", ms=10, label="start")
-    ax.plot(*problem.goal[:2], "s", color="tab:red", ms=9, label="goal base")
-    ax.plot(*problem.goal_pose[:2, 3], "*", color="tab:orange", ms=14, label="target end effector")
+    handles.extend(ax.get_legend_handles_labels()[0])
+    # Marker, colour, size in the plot and in the legend [pt] (a star looks smaller than a
+    # disc of its size).
+    for marker, colour, size, legend_size, label, where in (
+        ("o", "tab:green", 10, 7, "start", problem.start[:2]),
+        ("s", "tab:red", 9, 6.5, "goal base", problem.goal[:2]),
+        ("*", "tab:orange", 14, 9, "target end effector", problem.goal_pose[:2, 3]),
+    ):
+        ax.plot(*where, marker, color=colour, ms=size)
+        handles.append(_marker(marker, colour, label, size=legend_size))
     status = result.status.value
     cost = f", cost {result.final_cost:.2f}" if result.final_cost is not None else ""
     ax.set_title(f"{result.scene}: {result.planner}, seed {result.seed}: {status}{cost}")
-    ax.legend(loc="upper left", fontsize=8, markerscale=4)
+    ax.legend(handles=handles, loc="upper left", fontsize=8)
     return _save_png(fig, path)
+
+
+def _marker(
+    marker: str, colour: str, label: str, *, size: float = 6.0, alpha: float = 1.0
+) -> Line2D:
+    """A legend entry showing ``marker`` at ``size`` [pt] whatever size the plot draws it."""
+    return Line2D([], [], ls="none", marker=marker, ms=size, color=colour, alpha=alpha, label=label)
 
 
 def plot_regions(problem: Problem, regions: ManipulationRegions, path: str | Path) -> Path:

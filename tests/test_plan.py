@@ -82,6 +82,33 @@ def test_plan_json_stdout_and_plot(tmp_path: Path) -> None:
     assert data["planner"] == "coupled"
 
 
+def test_plot_legend_shows_markers_at_the_text_size(
+    p1: Problem, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The legend's markers stand beside their text (they were drawn 4 times their plot
+    size, over it), for both plots: vertices by region, and the vertex density."""
+    from matplotlib.lines import Line2D
+
+    import hsplan.plot
+
+    figures = []
+    monkeypatch.setattr(hsplan.plot, "_save_png", lambda fig, path: figures.append(fig))
+    for planner in ("harmonious", "coupled"):
+        result = plan(p1, planner, Budget(max_samples=300), seed=0)
+        hsplan.plot.plot_plan(p1, result, tmp_path / f"{planner}.png")
+    for planner, figure in zip(("harmonious", "coupled"), figures, strict=True):
+        legend = figure.axes[0].get_legend()
+        texts = [t.get_text() for t in legend.get_texts()]
+        assert {"start", "goal base", "target end effector"} <= set(texts), planner
+        assert ("R_m vertices" in texts) == (planner == "harmonious"), texts
+        size = legend.prop.get_size_in_points()
+        markers = [h for h in legend.legend_handles if isinstance(h, Line2D) and h.get_marker()]
+        assert markers and legend.markerscale == 1, planner
+        for handle in markers:
+            if handle.get_marker() not in ("None", ""):
+                assert handle.get_markersize() <= 1.25 * size, (planner, handle.get_label())
+
+
 def test_plan_times_out_with_exit_1(tmp_path: Path) -> None:
     code, data, _ = _plan(tmp_path, "--max-samples", "1")
     assert code == 1

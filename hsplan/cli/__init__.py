@@ -1,6 +1,6 @@
 """The ``hsplan`` command line: one module per command group, all on one typer app."""
 
-from hsplan.cli import bench, catalog, plan, regions, replay, robots, schema, validate
+from hsplan.cli import bench, catalog, export, plan, regions, replay, robots, schema, validate
 from hsplan.cli.base import app
 from hsplan.cli.main import main
 
@@ -8,6 +8,7 @@ __all__ = [
     "app",
     "bench",
     "catalog",
+    "export",
     "main",
     "plan",
     "regions",

@@ -7,12 +7,21 @@ from collections.abc import Mapping
 import numpy as np
 
 from hsplan.interrupt import stop_on_signals
-from hsplan.planning.lazyprm import VERIFY_FACTOR
+from hsplan.planning.base import Planner
 from hsplan.planning.registry import make_planner, planner_names
-from hsplan.planning.result import Budget, Observer, PlanResult, PlanStatus, Progress
+from hsplan.planning.result import Budget, Observer, PlanPath, PlanResult, PlanStatus, Progress
+from hsplan.planning.simplify import SimplifyOptions
 from hsplan.planning.verify import first_invalid_segment
 from hsplan.problem import Problem
 from hsplan.robot.ik import pose_error
+
+
+#: Seed stream of simplification (its generator is ``default_rng([seed, SIMPLIFY_STREAM])``).
+SIMPLIFY_STREAM = 0x5151
+
+
+#: What ``plan`` simplifies with by default (as ``hsplan plan``): 0.5 s, no corner cutting.
+DEFAULT_SIMPLIFY = SimplifyOptions()
 
 
 def plan(
@@ -22,20 +31,25 @@ def plan(
     seed: int = 0,
     overrides: Mapping[str, object] | None = None,
     observer: Observer | None = None,
+    simplify: SimplifyOptions | None = DEFAULT_SIMPLIFY,
 ) -> PlanResult:
-    """Run a registered planner and re-check its path before anyone sees it.
+    """Run a registered planner, re-check its path, simplify it and re-check that too.
 
     The path must start at the start, end at a configuration reaching the target pose within
     1 mm / 0.01 rad, and be collision-free when checked at a quarter of the planner's edge
-    resolution; otherwise the result is not a success.
+    resolution; otherwise the result is not a success. A successful path is then simplified
+    by the planner's simplifier (:meth:`~hsplan.planning.base.Planner.simplify`; ``simplify``
+    None: not at all) and the result carries both: ``path`` / ``final_cost`` to execute,
+    ``raw_path`` / ``raw_cost`` as planned. Simplification is off the planning clock
+    (``counters.time_simplify``); an interrupted run is not simplified.
     """
     instance = make_planner(planner, overrides)
     with stop_on_signals():  # one Ctrl-C stops every stage of the planner
         result = instance.solve(problem, budget, seed, observer)
     result = result.model_copy(update=provenance(problem))
+    resolution = instance.verification_resolution
     if result.status is PlanStatus.SUCCESS and result.path is not None:
         path = np.asarray(result.path.waypoints)
-        resolution = float(getattr(instance.params, "resolution", 0.01)) / VERIFY_FACTOR
         problem_text = _path_problem(problem, path, resolution)
         if problem_text:
             return result.model_copy(
@@ -48,6 +62,13 @@ def plan(
                 }
             )
         result = result.model_copy(update={"verification_resolution": resolution})
+    if result.path is not None:
+        result = result.model_copy(update={"raw_path": result.path, "raw_cost": result.final_cost})
+    if result.status is PlanStatus.SUCCESS and result.path is not None and simplify is not None:
+        with stop_on_signals() as stop:
+            result = _simplified(problem, instance, result, simplify, seed)
+        if stop.requested:
+            result = result.model_copy(update={"stopped_by": "interrupt"})
     if result.stopped_by == "interrupt":
         found = result.path is not None
         result = result.model_copy(
@@ -58,6 +79,33 @@ def plan(
             }
         )
     return result
+
+
+def _simplified(
+    problem: Problem,
+    planner: Planner,
+    result: PlanResult,
+    options: SimplifyOptions,
+    seed: int,
+) -> PlanResult:
+    """The result with its path simplified and re-checked (the raw path kept if the
+    simplified one fails the re-check, which would be a simplifier bug, said in ``message``)."""
+    assert result.path is not None
+    raw = np.asarray(result.path.waypoints)
+    rng = np.random.default_rng([seed, SIMPLIFY_STREAM])
+    outcome = planner.simplify(problem, raw, options, rng)
+    counters = result.counters.model_copy(update={"time_simplify": outcome.time})
+    update: dict[str, object] = {"counters": counters}
+    problem_text = _path_problem(problem, outcome.path, planner.verification_resolution)
+    if problem_text:
+        update["message"] = (
+            f"the simplified path was rejected by the final re-check (it {problem_text}); "
+            "the planner's own path is given (a simplifier bug: please report it)"
+        )
+    elif outcome.cost < float(result.final_cost or np.inf):
+        path = PlanPath(joint_names=result.path.joint_names, waypoints=outcome.path.tolist())
+        update.update(path=path, final_cost=outcome.cost)
+    return result.model_copy(update=update)
 
 
 def provenance(problem: Problem) -> dict[str, str | None]:
@@ -83,4 +131,13 @@ def _path_problem(problem: Problem, path: np.ndarray, resolution: float) -> str:
     return ""
 
 
-__all__ = ["Budget", "Observer", "PlanResult", "PlanStatus", "Progress", "plan", "planner_names"]
+__all__ = [
+    "Budget",
+    "Observer",
+    "PlanResult",
+    "PlanStatus",
+    "Progress",
+    "SimplifyOptions",
+    "plan",
+    "planner_names",
+]

@@ -10,6 +10,13 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from hsplan.planning.lazyprm import VERIFY_FACTOR, EngineOutcome
 from hsplan.planning.result import Budget, Observer, PlanPath, PlanResult, PlanStatus
+from hsplan.planning.simplify import (
+    PathSpace,
+    SimplifyOptions,
+    SimplifyOutcome,
+    base_and_arm,
+    simplify_path,
+)
 from hsplan.problem import Problem
 
 
@@ -94,6 +101,29 @@ class Planner(ABC):
     ) -> PlanResult:
         """Plan from ``problem.start`` to a configuration reaching ``problem.goal_pose``;
         ``observer`` receives progress snapshots while it runs."""
+
+    def simplify(
+        self,
+        problem: Problem,
+        path: np.ndarray,
+        options: SimplifyOptions,
+        rng: np.random.Generator,
+    ) -> SimplifyOutcome:
+        """A shorter path with the same ends (:mod:`hsplan.planning.simplify`), every new edge
+        checked at the verification resolution (a quarter of the planner's edge resolution)."""
+        space = PathSpace(
+            are_free=problem.checker.are_free,
+            weights=problem.weights,
+            wraps=problem.wraps,
+            resolution=self.verification_resolution,
+            groups=base_and_arm(len(problem.weights)),
+        )
+        return simplify_path(path, space, options, rng)
+
+    @property
+    def verification_resolution(self) -> float:
+        """The final re-check's step [metric units]: the edge resolution / VERIFY_FACTOR."""
+        return float(getattr(self.params, "resolution", 0.01)) / VERIFY_FACTOR
 
 
 def result_from_outcome(

@@ -61,6 +61,7 @@ from hsplan.planning import edges
 from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.goals import goal_set
 from hsplan.planning.lazyprm import VERIFY_FACTOR, warm_up
+from hsplan.planning.simplify import SimplifyOptions, SimplifyOutcome
 from hsplan.planning.result import (
     Budget,
     CostPoint,
@@ -275,6 +276,19 @@ class OMPLPlanner(Planner):
         warm_up()  # the edge-check kernels, as for every planner
         run = _OMPLRun(self, problem, budget, seed, observer)
         return run.result()
+
+    def simplify(
+        self,
+        problem: Problem,
+        path: np.ndarray,
+        options: SimplifyOptions,
+        rng: np.random.Generator,
+    ) -> SimplifyOutcome:
+        """OMPL's own ``PathSimplifier.simplify`` (reduce vertices, shortcuts, B-spline
+        smoothing, collapsing close vertices: what a user of OMPL gets) under the same time,
+        with motions checked as hsplan's simplifier checks them: the engine's edge check at
+        the verification resolution. Its randomness is OMPL's generator, seeded at planning."""
+        return _OMPLSimplification(problem, path, self.verification_resolution).run(options)
 
 
 class _OMPLRun:
@@ -526,12 +540,104 @@ class _OMPLRun:
         )
 
 
+class _OMPLSimplification:
+    """A path handed to OMPL's ``PathSimplifier`` in the weight-scaled space of the peers.
+
+    Wrapping entries are unwrapped along the path (``numpy.unwrap``) and bounded by the span
+    they reach, so that OMPL's straight motions are the motions hsplan reads; on the way back
+    a motion turning a wrapping entry by more than WRAP_SPLIT is split (:meth:`ScaledSpace.path`)
+    and the entries are wrapped again.
+    """
+
+    def __init__(self, problem: Problem, path: np.ndarray, resolution: float) -> None:
+        self.problem, self.resolution = problem, resolution
+        unwrapped = np.array(path, dtype=float)
+        wraps = problem.wraps
+        unwrapped[:, wraps] = np.unwrap(unwrapped[:, wraps], axis=0)
+        lower = np.where(wraps, unwrapped.min(axis=0) - np.pi, problem.lower)
+        upper = np.where(wraps, unwrapped.max(axis=0) + np.pi, problem.upper)
+        self.space = ScaledSpace(problem.weights, lower, upper, np.zeros_like(wraps))
+        self.unwrapped = unwrapped
+        self.raw = np.array(path, dtype=float)
+        self.calls = 0
+
+    def q_of(self, state: Any) -> np.ndarray:
+        dof = self.space.dof
+        q = self.space.unscaled(np.fromiter((state[i] for i in range(dof)), float, dof))
+        return np.where(self.problem.wraps, wrap_angle(q), q)
+
+    def _is_valid(self, state: Any) -> bool:
+        return bool(self.problem.checker.is_free(self.q_of(state)))
+
+    def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """``b`` and the interior of the edge (wrap-aware: ``a`` and ``b`` come wrapped)."""
+        self.calls += 1
+        if not self.problem.checker.is_free(b):
+            return False
+        check = edges.check_edges(
+            self.problem.checker.are_free,
+            a[None],
+            b[None],
+            self.resolution,
+            self.problem.weights,
+            self.problem.wraps,
+            abort=True,
+        )
+        return bool(check.verdicts[0] == edges.VALID)
+
+    def run(self, options: SimplifyOptions) -> SimplifyOutcome:
+        ob, og, _ = _modules()
+        started = perf_counter()
+        dof = self.space.dof
+        state_space = ob.RealVectorStateSpace(dof)
+        bounds = ob.RealVectorBounds(dof)
+        for i in range(dof):
+            bounds.setLow(i, float(self.space.lower[i]))
+            bounds.setHigh(i, float(self.space.upper[i]))
+        state_space.setBounds(bounds)
+        si = ob.SpaceInformation(state_space)
+        si.setStateValidityChecker(self._is_valid)
+        motion = _motion_validator(ob)(si, self)
+        si.setMotionValidator(motion)
+        si.setup()
+        states = []
+        for q in self.space.scaled(self.unwrapped):
+            state = state_space.allocState()
+            for i, value in enumerate(q):
+                state[i] = float(value)
+            states.append(state)
+        geometric = og.PathGeometric(si, states)
+        simplifier = og.PathSimplifier(si)
+        if options.time is not None:
+            simplifier.simplify(geometric, options.time)
+        else:  # no time limit: until a pass changes nothing (its own bound)
+            simplifier.simplifyMax(geometric)
+        ys = np.array(
+            [
+                [geometric.getState(k)[i] for i in range(dof)]
+                for k in range(geometric.getStateCount())
+            ]
+        )
+        space = ScaledSpace(
+            self.problem.weights, self.problem.lower, self.problem.upper, self.problem.wraps
+        )
+        path = space.path(ys)
+        original = self.raw
+        path[0], path[-1] = original[0], original[-1]  # the ends exactly, not a scaled round trip
+        cost = path_length(path, self.problem.weights, self.problem.wraps)
+        raw = path_length(original, self.problem.weights, self.problem.wraps)
+        if cost > raw:  # never hand out a longer path (its smoothing may lengthen one)
+            path, cost = original, raw
+        del motion, si  # OMPL holds raw pointers: release in order
+        return SimplifyOutcome(path, cost, 1, self.calls, perf_counter() - started)
+
+
 @cache
 def _motion_validator(ob: Any) -> type:
     """A MotionValidator subclass calling back into a run (made once OMPL is imported)."""
 
     class MotionValidator(ob.MotionValidator):
-        def __init__(self, si: Any, run: _OMPLRun) -> None:
+        def __init__(self, si: Any, run: _OMPLRun | _OMPLSimplification) -> None:
             super().__init__(si)
             self.run = run
 

@@ -5,11 +5,17 @@ meshes and the path as an animation (meshcat's play / pause / reset / time contr
 the base trace and the end effector's trace drawn as lines. The page is one HTML file with
 everything inlined (:mod:`hsplan.viewer.three`): no server runs, no network is needed.
 
-Timing: each path segment takes as long as its slowest coordinate needs at
+Timing: a result with a trajectory (the path timed under the robot's limits,
+:class:`~hsplan.planning.result.Trajectory`) plays in real time: a frame every 1/``fps`` s of
+the trajectory's clock, its positions interpolated between samples (wrapping entries the short
+way round), and a last frame at its end, so that the animation lasts as long as the
+trajectory. A result without one (written before trajectories, or planned without timing) is
+timed here: each path segment takes as long as its slowest coordinate needs at
 :data:`BASE_SPEED`, :data:`TURN_SPEED` and :data:`JOINT_SPEED` (URDF velocity limits where
-lower); the animation has one frame per interpolated state at ``fps``, from the start to the
-goal. The robot is one object: a group per reduced-model joint holding that joint's meshes
-(shared where a mesh repeats), animated by two tracks (position, quaternion) per joint.
+lower), one frame per interpolated state at ``fps``. Either plays faster where it would last
+longer than :data:`MAX_DURATION` or take more than :data:`MAX_FRAMES` (the caption says so).
+The robot is one object: a group per reduced-model joint holding that joint's meshes (shared
+where a mesh repeats), animated by two tracks (position, quaternion) per joint.
 """
 
 from __future__ import annotations
@@ -33,7 +39,7 @@ from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, HsplanError
 from hsplan.io import check_distinct, is_file, not_a_file, write_atomic
 from hsplan.limits import MAX_FILE_BYTES, MAX_MAGNITUDE
-from hsplan.planning.result import PlanResult
+from hsplan.planning.result import PlanResult, Trajectory
 from hsplan.robot.metric import difference, wrap_angle
 from hsplan.robot.model import RobotModel
 from hsplan.viewer.meshes import (
@@ -70,6 +76,12 @@ MAX_FPS = 240
 #: says so), so that a page stays small (6,000 frames of the PR2 are about 2 MB).
 MAX_DURATION = 600.0
 MAX_FRAMES = 6000
+#: [frames] A trajectory's last frame is at its end; a regular frame nearer than this before
+#: it is dropped (three.js keyframes need increasing times, kept as float32).
+END_SLACK = 0.01
+#: [m] or [rad] How far a trajectory's position may pass a joint limit: round-off of the
+#: parameterization, not a motion the robot cannot make.
+BOUNDS_SLACK = 1e-6
 
 #: URDF colours are scaled by this: meshcat's lights add up to more than 1, and a white link
 #: would be drawn as a flat white silhouette.
@@ -131,7 +143,10 @@ class Motion:
 
     states: np.ndarray  #: (k, dof), one per frame at ``fps``, the first and last waypoints
     duration: float  #: [s] from the first state to the last
-    scale: float  #: how many times faster than :func:`joint_speeds` it plays
+    #: how many times faster than real time (a trajectory) or :func:`joint_speeds` it plays
+    scale: float
+    #: (k,) [s] of the animation at each state; None: state i at i / fps
+    times: np.ndarray | None = None
 
 
 def replay_states(path: np.ndarray, robot: RobotModel, fps: float) -> Motion:
@@ -157,6 +172,29 @@ def replay_states(path: np.ndarray, robot: RobotModel, fps: float) -> Motion:
     states = np.where(wraps, wrap_angle(states), states)
     states[0], states[-1] = path[0], path[-1]
     return Motion(states, total, scale)
+
+
+def trajectory_states(
+    time: np.ndarray, positions: np.ndarray, robot: RobotModel, fps: float
+) -> Motion:
+    """A timed trajectory sampled for the animation in real time: states at 0, 1/fps, 2/fps
+    ... [s] of its clock ``time`` (n,) and one at its end, interpolated linearly between its
+    samples ``positions`` (n, dof), wrapping entries the short way round. It plays faster,
+    ``scale`` times, where it would last more than :data:`MAX_DURATION` or take more than
+    :data:`MAX_FRAMES`; ``time`` increases from 0 (see :func:`_checked_trajectory`)."""
+    total = float(time[-1])
+    scale = max(1.0, total / MAX_DURATION, total * fps / MAX_FRAMES)
+    played = total / scale
+    frames = max(1, math.ceil(played * fps - END_SLACK))
+    times = np.append(np.arange(frames) / fps, played)
+    clock = np.minimum(times * scale, total)
+    index = np.clip(np.searchsorted(time, clock, side="right") - 1, 0, len(time) - 2)
+    fraction = np.clip((clock - time[index]) / (time[index + 1] - time[index]), 0.0, 1.0)
+    deltas = difference(positions[index], positions[index + 1], robot.wraps)
+    states = positions[index] + fraction[:, None] * deltas
+    states = np.where(robot.wraps, wrap_angle(states), states)
+    states[0], states[-1] = positions[0], positions[-1]
+    return Motion(states, played, scale, times)
 
 
 # --- what is drawn ----------------------------------------------------------------------------
@@ -223,10 +261,18 @@ class RobotDrawing:
         ]
         doc.set_object(path, self.tree, self.tree.group(groups, "robot"))
 
-    def animate(self, doc: Document, states: np.ndarray, fps: float, path: str = "robot") -> None:
-        """Tracks moving every joint group through ``states``, one frame each."""
+    def animate(
+        self,
+        doc: Document,
+        states: np.ndarray,
+        fps: float,
+        path: str = "robot",
+        times: np.ndarray | None = None,
+    ) -> None:
+        """Tracks moving every joint group through ``states``, one frame each, state i at
+        ``times[i]`` [s] (default i / fps)."""
         placements = self.robot.joint_placements(states)
-        times = np.arange(len(states), dtype=float)
+        frames = np.arange(len(states), dtype=float) if times is None else times * fps
         tracks = []
         for j in self.joints:
             poses = placements[:, j]
@@ -234,7 +280,7 @@ class RobotDrawing:
                 {
                     "name": f"{_joint_node(j)}.position",
                     "type": "vector3",
-                    "times": times,
+                    "times": frames,
                     "values": poses[:, :3, 3],
                 }
             )
@@ -242,7 +288,7 @@ class RobotDrawing:
                 {
                     "name": f"{_joint_node(j)}.quaternion",
                     "type": "quaternion",
-                    "times": times,
+                    "times": frames,
                     "values": _quaternions(poses[:, :3, :3]),
                 }
             )
@@ -343,9 +389,13 @@ def replay_page(
 ) -> Page:
     """The page replaying ``result``'s path (``source``: the result file, for messages)."""
     path = _checked_path(result, view.robot, source)
+    timed = _checked_trajectory(result, view.robot, source)
     doc = Document()
     camera = _add_world(doc, view)
-    motion = replay_states(path, view.robot, fps)
+    if timed is None:
+        motion = replay_states(path, view.robot, fps)
+    else:
+        motion = trajectory_states(*timed, view.robot, fps)
     states = motion.states
     robot = RobotDrawing(doc, view.robot)
     robot.add(doc, states[0])
@@ -353,13 +403,18 @@ def replay_page(
     base = np.column_stack([path[:, :2], np.full(len(path), 0.01)])
     _add_line(doc, "trace/base", base, TRACE_COLOR)
     _add_line(doc, "trace/end_effector", view.robot.ee_poses(states)[:, :3, 3], EE_TRACE_COLOR)
-    robot.animate(doc, states, fps)
+    robot.animate(doc, states, fps, times=motion.times)
     cost = f", cost {result.final_cost:.3f}" if result.final_cost is not None else ""
     faster = f" ({motion.scale:.1f}x speed)" if motion.scale > 1 else ""
+    timing = (
+        f"{motion.duration:.1f} s"
+        if timed is None
+        else f"the timed trajectory ({timed[0][-1]:.1f} s)"
+    )
     caption = (
         f"<b>{html.escape(result.scene)}</b> / {html.escape(result.planner)} / seed "
         f"{result.seed}: {result.status.value}{cost}; {len(path)} waypoints, "
-        f"{motion.duration:.1f} s at {fps:g} fps{faster}. Blue: base trace; orange: end effector. "
+        f"{timing} at {fps:g} fps{faster}. Blue: base trace; orange: end effector. "
         "Controls: Open Controls, Animations."
     )
     title = f"hsplan replay: {result.scene} / {result.planner} / seed {result.seed}"
@@ -408,6 +463,87 @@ def _checked_path(result: PlanResult, robot: RobotModel, source: Path | None) ->
             source=source,
         )
     return path
+
+
+def _checked_trajectory(
+    result: PlanResult, robot: RobotModel, source: Path | None
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The result's trajectory as (time (n,) [s], positions (n, dof)), checked against the
+    robot as :func:`_checked_path` checks the path (the error names the field); None when
+    the result has none. Call it after :func:`_checked_path`."""
+    trajectory = result.trajectory
+    if trajectory is None:
+        return None
+    assert result.path is not None
+    if trajectory.joint_names != result.path.joint_names:
+        raise HsplanError(
+            f"field 'trajectory.joint_names': {', '.join(trajectory.joint_names)}; the path's "
+            f"are {', '.join(result.path.joint_names)}",
+            source=source,
+        )
+    dof = robot.dof
+    time = _finite(trajectory, "time", None, "values", source)
+    n = len(time)
+    later = np.diff(time) > 0
+    if n < 2 or time[0] != 0 or not np.all(later):
+        if n < 2:
+            why = f"{n} times, a trajectory has two at least"
+        elif time[0] != 0:
+            why = f"starts at {time[0]:g} s, not at 0"
+        else:
+            i = int(np.argmin(later))
+            why = f"entry {i + 1} ({time[i + 1]:g} s) is not later than entry {i} ({time[i]:g} s)"
+        raise HsplanError(f"field 'trajectory.time': {why}", source=source)
+    if not math.isclose(trajectory.duration, time[-1], rel_tol=1e-9, abs_tol=1e-9):
+        raise HsplanError(
+            f"field 'trajectory.duration': {trajectory.duration:g} s, the last time is "
+            f"{time[-1]:g} s",
+            source=source,
+        )
+    rows = f"{n} rows (one per time) of {dof}"
+    positions = _finite(trajectory, "positions", (n, dof), rows, source, MAX_MAGNITUDE)
+    for key in ("velocities", "accelerations"):
+        _finite(trajectory, key, (n, dof), rows, source, MAX_MAGNITUDE)
+    for key in ("velocity_limits", "acceleration_limits"):
+        _finite(trajectory, key, (dof,), str(dof), source)
+    # Wrapping entries (base heading, continuous joints) have bounds -pi, pi; the base's x and
+    # y are bounded by the scene, which the path is not checked against either.
+    lower = np.concatenate([[-MAX_MAGNITUDE, -MAX_MAGNITUDE, -math.pi], robot.arm_lower])
+    upper = np.concatenate([[MAX_MAGNITUDE, MAX_MAGNITUDE, math.pi], robot.arm_upper])
+    outside = (positions < lower - BOUNDS_SLACK) | (positions > upper + BOUNDS_SLACK)
+    if np.any(outside):
+        row, entry = (int(i[0]) for i in np.nonzero(outside))
+        raise HsplanError(
+            f"field 'trajectory.positions': {robot.joint_names[entry]} = "
+            f"{positions[row, entry]:.4g} at {time[row]:.3f} s (row {row}) is outside its "
+            f"bounds [{lower[entry]:.4g}, {upper[entry]:.4g}]",
+            source=source,
+        )
+    return time, positions
+
+
+def _finite(
+    trajectory: Trajectory,
+    key: str,
+    shape: tuple[int, ...] | None,
+    what: str,
+    source: Path | None,
+    bound: float = math.inf,
+) -> np.ndarray:
+    """``trajectory.<key>`` as an array of ``shape`` (None: any length) of finite values
+    within ±``bound``, or an error naming the field and ``what`` it should hold."""
+    values = getattr(trajectory, key)
+    try:
+        array = np.asarray(values, dtype=float)
+    except ValueError:  # ragged rows
+        array = np.empty((0, 0))
+    right = array.shape == shape if shape is not None else array.ndim == 1
+    if not (right and np.all(np.isfinite(array)) and np.all(np.abs(array) <= bound)):
+        within = f" within ±{bound:g}" if math.isfinite(bound) else ""
+        raise HsplanError(
+            f"field 'trajectory.{key}': not {what} finite values{within}", source=source
+        )
+    return array
 
 
 def regions_page(view: View, regions: ManipulationRegions, start: np.ndarray) -> str:

@@ -1,0 +1,332 @@
+"""Path simplification: shorter paths from the same planner output, checked as the engine checks.
+
+What a roadmap or tree hands out is a piecewise-linear path with the detours its vertices
+leave. Every planner's path goes through :func:`simplify_path` before anyone executes it (the
+OMPL peers through OMPL's own ``PathSimplifier`` instead, :mod:`hsplan.planning.ompl_peers`).
+It repeats, until its time or round budget ends or a round finds nothing:
+
+1. *Vertex reduction*: waypoint ``i + 1`` is dropped where the straight edge ``i -> i + 2`` is
+   free (OMPL's ``reduceVertices``), at alternating parities so that the edges tried in one
+   batch never overlap.
+2. *Shortcuts between any two points*: two arc-length positions ``s1 < s2`` drawn uniformly
+   along the path, not only at waypoints; the sub-path between them is replaced by the
+   straight edge when it is free (Geraerts and Overmars 2007; OMPL's ``shortcutPath``).
+3. *Partial shortcuts*: the same, but only one coordinate group (the base's x, y, theta, or
+   the arm) moves straight from its value at ``s1`` to its value at ``s2``, while the others
+   keep their motion along the path (OMPL's ``partialShortcutPath``): the base's detour is
+   cut while the arm still unfolds where it did.
+4. *Corner cutting* (``smooth``, off by default): every corner ``b`` of ``a -> b -> c`` is
+   replaced by the points a quarter of the way along its two edges (Chaikin's scheme, one
+   step of a quadratic B-spline, as OMPL's ``smoothBSpline``), where the new edge is free.
+
+Each step draws a batch of candidates, checks them together and applies the ones that are
+free, shorten the path and do not overlap, largest gain first. A candidate is free when its
+new waypoints are free and its new edges pass the engine's edge check
+(:func:`hsplan.planning.edges.check_edges`: bisection order, early exit, wrap-aware) at the
+*verification* resolution, a quarter of the planner's: that is the resolution of the final
+re-check every path must pass (:func:`hsplan.planning.plan`), and the engine's own accepted
+paths are confirmed at it too. A path is only ever replaced by a strictly shorter one under
+the Eq. 3 metric, and its first and last waypoints are never moved.
+
+Randomness comes from the ``numpy.random.Generator`` passed in; with a round budget and no
+time limit the result depends on the seed alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from time import perf_counter
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from hsplan.planning import edges
+from hsplan.robot.metric import difference, distance, wrap_angle
+from hsplan.limits import MAX_TIME
+
+#: Candidates drawn per step and round: small, so that what one round applies is seen by the
+#: next one's draws, and large enough to keep the batched checker busy.
+BATCH = 6
+#: A change that shortens the path by less than this [metric units] is not worth a check.
+MIN_GAIN = 1e-6
+#: Interior points a partial shortcut moves at least (the path is subdivided to that many).
+PARTIAL_POINTS = 8
+#: Rounds in a row that apply nothing before simplification ends early.
+PATIENCE = 12
+
+
+class SimplifyOptions(BaseModel):
+    """How long simplification may run, and whether it also cuts corners."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    time: float | None = Field(
+        default=0.5,
+        gt=0,
+        le=MAX_TIME,
+        description="Wall-clock limit [s]; None: the round budget alone (deterministic).",
+    )
+    rounds: int = Field(
+        default=200, ge=1, le=100_000, description="Most rounds of the four steps."
+    )
+    smooth: bool = Field(default=False, description="Also cut corners (Chaikin / B-spline).")
+
+
+@dataclass(frozen=True)
+class SimplifyOutcome:
+    """What :func:`simplify_path` did."""
+
+    path: np.ndarray  #: (k, dof), never longer than the input, same first and last waypoint
+    cost: float  #: its Eq. 3 length
+    rounds: int
+    applied: int  #: changes applied
+    time: float  #: [s]
+
+
+@dataclass(frozen=True)
+class PathSpace:
+    """The space a path lives in: the metric, the checker and the check resolution."""
+
+    are_free: Callable[[np.ndarray], np.ndarray]  #: (n, dof) -> (n,) bool
+    weights: np.ndarray  #: Eq. 3 weights (dof,)
+    wraps: np.ndarray  #: (dof,) bool: entries on the circle
+    resolution: float  #: edge check step [metric units]: the verification resolution
+    groups: tuple[np.ndarray, ...]  #: coordinate groups a partial shortcut moves alone
+
+    def lengths(self, path: np.ndarray) -> np.ndarray:
+        return np.atleast_1d(distance(path[:-1], path[1:], self.weights, self.wraps))
+
+    def point(self, path: np.ndarray, cum: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Points (n, dof) at arc lengths ``s`` (n,) along ``path`` with cumulative ``cum``."""
+        seg = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(path) - 2)
+        span = np.maximum(cum[seg + 1] - cum[seg], 1e-300)
+        t = np.clip((s - cum[seg]) / span, 0.0, 1.0)
+        delta = difference(path[seg], path[seg + 1], self.wraps)
+        points = path[seg] + t[:, None] * delta
+        return np.where(self.wraps, wrap_angle(points), points)
+
+    def free_edges(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(n,) True where the edges a[i] -> b[i] pass the engine's edge check."""
+        if len(a) == 0:
+            return np.zeros(0, dtype=bool)
+        check = edges.check_edges(
+            self.are_free, a, b, self.resolution, self.weights, self.wraps, abort=False
+        )
+        return check.verdicts == edges.VALID
+
+
+def base_and_arm(dof: int) -> tuple[np.ndarray, ...]:
+    """The coordinate groups of a mobile manipulator: the base (x, y, theta) and the arm."""
+    return (np.arange(3), np.arange(3, dof))
+
+
+@dataclass(frozen=True)
+class _Change:
+    """Replace the path strictly between arc lengths ``s1`` and ``s2`` by ``points``."""
+
+    s1: float
+    s2: float
+    points: np.ndarray  #: (m, dof): the new waypoints from s1 to s2, both included
+    gain: float  #: metric length saved
+
+
+def simplify_path(
+    path: np.ndarray,
+    space: PathSpace,
+    options: SimplifyOptions,
+    rng: np.random.Generator,
+) -> SimplifyOutcome:
+    """A shorter path with the same ends, every new edge and waypoint checked free (module
+    docstring); ``path`` (k, dof) itself is valid at ``space.resolution``."""
+    started = perf_counter()
+    deadline = started + options.time if options.time is not None else np.inf
+    path = _without_repeats(np.array(path, dtype=float), space)
+    applied = 0
+    idle = 0
+    rounds = 0
+    steps = [_reduce_vertices, _shortcuts, _partial_shortcuts]
+    if options.smooth:
+        steps.append(_cut_corners)
+    # A step is not started when the longest one of its kind so far would end past the
+    # deadline: the time limit holds to about one short step.
+    longest = dict.fromkeys(steps, 0.0)
+    while rounds < options.rounds and idle < PATIENCE and perf_counter() < deadline:
+        rounds += 1
+        done = 0
+        for step in steps:
+            now = perf_counter()
+            if len(path) < 2 or now + longest[step] >= deadline:
+                continue
+            changes = step(path, space, rng)
+            path, n = _apply(path, space, changes)
+            longest[step] = max(longest[step], perf_counter() - now)
+            done += n
+        applied += done
+        idle = 0 if done else idle + 1
+    path = _without_repeats(path, space)
+    cost = float(space.lengths(path).sum()) if len(path) > 1 else 0.0
+    return SimplifyOutcome(path, cost, rounds, applied, perf_counter() - started)
+
+
+def _cumulative(path: np.ndarray, space: PathSpace) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(space.lengths(path))])
+
+
+def _reduce_vertices(
+    path: np.ndarray, space: PathSpace, rng: np.random.Generator
+) -> list[_Change]:
+    if len(path) < 3:
+        return []
+    cum = _cumulative(path, space)
+    first = int(rng.integers(2))
+    i = np.arange(first, len(path) - 2, 2)
+    a, b = path[i], path[i + 2]
+    gain = (cum[i + 2] - cum[i]) - np.atleast_1d(distance(a, b, space.weights, space.wraps))
+    keep = gain > MIN_GAIN
+    i, a, b, gain = i[keep], a[keep], b[keep], gain[keep]
+    free = space.free_edges(a, b)
+    return [
+        _Change(cum[j], cum[j + 2], np.stack([path[j], path[j + 2]]), g)
+        for j, g in zip(i[free].tolist(), gain[free].tolist(), strict=True)
+    ]
+
+
+def _draw_spans(
+    path: np.ndarray, cum: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """``BATCH`` pairs of arc lengths s1 < s2 drawn uniformly along the path; an end drawn
+    within a millimetre of a waypoint snaps to it (no near-duplicate waypoints)."""
+    s = np.sort(rng.random((BATCH, 2)) * cum[-1], axis=1)
+    near = np.abs(s[..., None] - cum).argmin(axis=-1)
+    s = np.where(np.abs(cum[near] - s) < 1e-3, cum[near], s)
+    return s[:, 0], s[:, 1]
+
+
+def _end_points(
+    path: np.ndarray, cum: np.ndarray, s: np.ndarray, space: PathSpace
+) -> tuple[np.ndarray, np.ndarray]:
+    """Points at ``s``, exactly the waypoint where ``s`` is one; and which are new."""
+    points = space.point(path, cum, s)
+    at = np.searchsorted(cum, s)
+    exact = (at < len(cum)) & (cum[np.minimum(at, len(cum) - 1)] == s)
+    points[exact] = path[at[exact]]
+    return points, ~exact
+
+
+def _shortcuts(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -> list[_Change]:
+    cum = _cumulative(path, space)
+    s1, s2 = _draw_spans(path, cum, rng)
+    p1, new1 = _end_points(path, cum, s1, space)
+    p2, new2 = _end_points(path, cum, s2, space)
+    gain = (s2 - s1) - np.atleast_1d(distance(p1, p2, space.weights, space.wraps))
+    keep = gain > MIN_GAIN
+    free = np.zeros(BATCH, dtype=bool)
+    free[keep] = _points_free(space, p1[keep], new1[keep]) & _points_free(
+        space, p2[keep], new2[keep]
+    )
+    free[free] = space.free_edges(p1[free], p2[free])
+    return [
+        _Change(float(s1[k]), float(s2[k]), np.stack([p1[k], p2[k]]), float(gain[k]))
+        for k in np.flatnonzero(free)
+    ]
+
+
+def _points_free(space: PathSpace, points: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """Free where the point is a waypoint already, or checks free."""
+    free = np.ones(len(points), dtype=bool)
+    if new.any():
+        free[new] = space.are_free(points[new])
+    return free
+
+
+def _partial_shortcuts(
+    path: np.ndarray, space: PathSpace, rng: np.random.Generator
+) -> list[_Change]:
+    cum = _cumulative(path, space)
+    s1, s2 = _draw_spans(path, cum, rng)
+    candidates: list[_Change] = []
+    for k in range(BATCH):
+        if s2[k] - s1[k] < MIN_GAIN:
+            continue
+        group = space.groups[int(rng.integers(len(space.groups)))]
+        inner = cum[(cum > s1[k]) & (cum < s2[k])]
+        grid = np.linspace(s1[k], s2[k], PARTIAL_POINTS + 2)
+        s = np.unique(np.concatenate([[s1[k], s2[k]], inner, grid]))
+        points, _ = _end_points(path, cum, s, space)
+        t = (s - s[0]) / (s[-1] - s[0])
+        moved = points.copy()
+        delta = difference(points[0, group], points[-1, group], space.wraps[group])
+        moved[:, group] = points[0, group] + t[:, None] * delta
+        moved[:, group] = np.where(space.wraps[group], wrap_angle(moved[:, group]), moved[:, group])
+        moved[0], moved[-1] = points[0], points[-1]
+        gain = (s2[k] - s1[k]) - float(space.lengths(moved).sum())
+        if gain > MIN_GAIN:
+            candidates.append(_Change(float(s1[k]), float(s2[k]), moved, gain))
+    if not candidates:
+        return []
+    # One batch of state checks and one of edge checks for all candidates together.
+    owners = np.concatenate([np.full(len(c.points), k) for k, c in enumerate(candidates)])
+    stacked = np.concatenate([c.points for c in candidates])
+    free = space.are_free(stacked)
+    ok = np.ones(len(candidates), dtype=bool)
+    np.logical_and.at(ok, owners, free)
+    edge_owner = np.concatenate([np.full(len(c.points) - 1, k) for k, c in enumerate(candidates)])
+    a = np.concatenate([c.points[:-1] for c in candidates])
+    b = np.concatenate([c.points[1:] for c in candidates])
+    live = ok[edge_owner]
+    edge_free = np.zeros(len(a), dtype=bool)
+    edge_free[live] = space.free_edges(a[live], b[live])
+    np.logical_and.at(ok, edge_owner, edge_free)
+    return [c for c, good in zip(candidates, ok.tolist(), strict=True) if good]
+
+
+def _cut_corners(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -> list[_Change]:
+    if len(path) < 3:
+        return []
+    cum = _cumulative(path, space)
+    first = int(rng.integers(2))
+    i = np.arange(1 + first, len(path) - 1, 2)  # corners; alternate ones never share an edge
+    before = 0.25 * (cum[i] - cum[i - 1])
+    after = 0.25 * (cum[i + 1] - cum[i])
+    s1, s2 = cum[i] - before, cum[i] + after
+    p1, p2 = space.point(path, cum, s1), space.point(path, cum, s2)
+    gain = (s2 - s1) - np.atleast_1d(distance(p1, p2, space.weights, space.wraps))
+    keep = gain > MIN_GAIN
+    free = np.zeros(len(i), dtype=bool)
+    if keep.any():
+        both = space.are_free(np.concatenate([p1[keep], p2[keep]])).reshape(2, -1).all(axis=0)
+        free[keep] = both
+    free[free] = space.free_edges(p1[free], p2[free])
+    return [
+        _Change(float(s1[k]), float(s2[k]), np.stack([p1[k], p2[k]]), float(gain[k]))
+        for k in np.flatnonzero(free)
+    ]
+
+
+def _apply(path: np.ndarray, space: PathSpace, changes: list[_Change]) -> tuple[np.ndarray, int]:
+    """The path with the non-overlapping changes applied, largest gain first."""
+    chosen: list[_Change] = []
+    for change in sorted(changes, key=lambda c: -c.gain):
+        if all(change.s2 <= c.s1 or change.s1 >= c.s2 for c in chosen):
+            chosen.append(change)
+    if not chosen:
+        return path, 0
+    cum = _cumulative(path, space)
+    pieces = []
+    cursor = -np.inf  # waypoints with arc length above this are still to be copied
+    for change in sorted(chosen, key=lambda c: c.s1):
+        pieces.append(path[(cum > cursor) & (cum < change.s1)])
+        pieces.append(change.points)
+        cursor = change.s2
+    pieces.append(path[cum > cursor])
+    return np.concatenate(pieces), len(chosen)
+
+
+def _without_repeats(path: np.ndarray, space: PathSpace) -> np.ndarray:
+    """Drop interior waypoints that repeat the one before (zero-length segments)."""
+    if len(path) < 3:
+        return path
+    step = space.lengths(path)
+    keep = np.concatenate([[True], step[:-1] > 1e-12, [True]])
+    return path[keep]
