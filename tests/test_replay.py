@@ -22,8 +22,10 @@ from hsplan.cli import app
 from hsplan.config.base import content_digest
 from hsplan.config.data import bundled_scenes
 from hsplan.config.loading import load_robot_config, load_scene
+from hsplan.errors import HsplanError
+from hsplan.planning.result import Trajectory
 from hsplan.robot.ik import pose_error
-from hsplan.robot.metric import difference
+from hsplan.robot.metric import difference, wrap_angle
 from hsplan.robot.model import RobotModel
 from hsplan.viewer.meshes import TriangleMesh, decimate, merged_boxes
 from hsplan.viewer.replay import (
@@ -32,7 +34,11 @@ from hsplan.viewer.replay import (
     MAX_DURATION,
     MAX_FRAMES,
     TURN_SPEED,
+    load_result,
+    replay_page,
     replay_states,
+    trajectory_states,
+    view_of,
 )
 from hsplan.viewer.three import read_commands
 
@@ -54,8 +60,11 @@ def _tracks(page: str) -> dict[str, dict[str, Any]]:
 def test_one_frame_per_interpolated_state_from_start_to_goal(
     p3_replay: tuple[Path, Path], pr2: RobotModel, tmp_path: Path
 ) -> None:
-    out, _ = p3_replay
-    path = np.asarray(json.loads(out.read_text())["path"]["waypoints"])
+    """Without a trajectory (older results, timing off) the replay times the path itself."""
+    data = json.loads(p3_replay[0].read_text())
+    out = tmp_path / "untimed.json"
+    out.write_text(json.dumps({**data, "trajectory": None}))
+    path = np.asarray(data["path"]["waypoints"])
     # The duration, independently: each segment as long as its slowest coordinate needs.
     speeds = np.array(
         [BASE_SPEED, BASE_SPEED, TURN_SPEED]
@@ -76,6 +85,7 @@ def test_one_frame_per_interpolated_state_from_start_to_goal(
         text = page.read_text()
         clip = _animation(text)
         assert clip["fps"] == fps
+        assert f"waypoints, {duration:.1f} s at {fps} fps." in text
         frames = math.ceil(duration * fps - 1e-9) + 1
         tracks = _tracks(text)
         # Two tracks (position, quaternion) per reduced-model joint that carries meshes.
@@ -114,6 +124,147 @@ def test_one_frame_per_interpolated_state_from_start_to_goal(
 
 def _goal_pose(scene: str) -> np.ndarray:
     return load_scene(SCENES / f"{scene}.yaml").goal.pose()
+
+
+def _timed(path: np.ndarray, robot: RobotModel, speed: float = 0.3) -> dict[str, Any]:
+    """A trajectory through ``path`` at a made-up constant ``speed`` [m/s, rad/s] of the
+    slowest coordinate, sampled at the waypoints and 30 % into every segment: unevenly."""
+    deltas = difference(path[:-1], path[1:], robot.wraps)
+    times = np.max(np.abs(deltas), axis=1) / speed
+    rows, clock = [path[0]], [0.0]
+    for q, delta, length, t in zip(path[:-1], deltas, times, np.cumsum(times), strict=True):
+        rows += [np.where(robot.wraps, wrap_angle(q + 0.3 * delta), q + 0.3 * delta), q + delta]
+        clock += [t - 0.7 * length, t]
+    positions = np.asarray(rows)
+    positions[:, robot.wraps] = wrap_angle(positions[:, robot.wraps])
+    zeros = np.zeros_like(positions).tolist()
+    return {
+        "joint_names": robot.joint_names,
+        "time": clock,
+        "positions": positions.tolist(),
+        "velocities": zeros,
+        "accelerations": zeros,
+        "velocity_limits": [speed] * robot.dof,
+        "acceleration_limits": [1.0] * robot.dof,
+        "duration": clock[-1],
+    }
+
+
+def _along(trajectory: dict[str, Any], times: np.ndarray, wraps: np.ndarray) -> np.ndarray:
+    """The trajectory's positions at ``times`` [s], interpolated coordinate by coordinate
+    (wrapping ones unwrapped first)."""
+    positions = np.asarray(trajectory["positions"])
+    positions[:, wraps] = np.unwrap(positions[:, wraps], axis=0)
+    states = np.column_stack([np.interp(times, trajectory["time"], c) for c in positions.T])
+    states[:, wraps] = wrap_angle(states[:, wraps])
+    return states
+
+
+def test_a_timed_trajectory_plays_in_real_time(
+    p3_replay: tuple[Path, Path], pr2: RobotModel, tmp_path: Path
+) -> None:
+    """A result with a trajectory: the animation lasts as long as it, and each frame shows
+    the trajectory at that frame's time (1 / fps apart, the last one at its end)."""
+    data = json.loads(p3_replay[0].read_text())
+    trajectory = _timed(np.asarray(data["path"]["waypoints"]), pr2)
+    duration = trajectory["duration"]
+    assert len(set(np.round(np.diff(trajectory["time"]), 6))) > 3  # spaced unevenly
+    timed = tmp_path / "timed.json"
+    timed.write_text(json.dumps({**data, "trajectory": trajectory}))
+    page = tmp_path / "timed.html"
+    fps = 30
+    result = runner.invoke(app, ["replay", str(timed), "--html", str(page), "--fps", str(fps)])
+    assert result.exit_code == 0, result.output
+    assert f"{duration:.1f} s at {fps} fps" in result.output
+    text = page.read_text()
+    assert f"the timed trajectory ({duration:.1f} s) at {fps} fps." in text
+    clip = _animation(text)
+    tracks = _tracks(text)
+    times = tracks["joint1.position"]["times"]  # [frames]
+    frames = math.ceil(duration * fps - 0.01) + 1
+    assert len(times) == frames and np.array_equal(times[:-1], np.arange(frames - 1))
+    assert times[-1] / clip["fps"] == pytest.approx(duration, rel=1e-6)
+    # Every frame where the trajectory puts the robot at that time: the base and the gripper.
+    placements = pr2.joint_placements(_along(trajectory, times / fps, pr2.wraps))
+    for j in (1, pr2.ee_joint):
+        position = tracks[f"joint{j}.position"]["values"].reshape(-1, 3)
+        assert np.allclose(position, placements[:, j, :3, 3], atol=1e-4), j
+        rotation = Rotation.from_quat(tracks[f"joint{j}.quaternion"]["values"].reshape(-1, 4))
+        assert np.allclose(rotation.as_matrix(), placements[:, j, :3, :3], atol=1e-4), j
+
+
+def test_trajectory_states_wrap_and_keep_the_caps(pr2: RobotModel) -> None:
+    # The heading crosses pi between samples (3.0 to -3.0 rad: 0.28 rad the short way).
+    positions = np.zeros((3, pr2.dof))
+    positions[:, 2] = [2.9, 3.0, -3.0]
+    time = np.array([0.0, 0.25, 2.25])
+    motion = trajectory_states(time, positions, pr2, 4)
+    assert motion.scale == 1.0 and motion.duration == 2.25
+    assert motion.times is not None and np.allclose(
+        motion.times, [0, 0.25, 0.5, 0.75, 1, 1.25, 1.5, 1.75, 2, 2.25]
+    )
+    turn = 2 * math.pi - 6.0
+    expected = wrap_angle(3.0 + turn * (motion.times[1:] - 0.25) / 2.0)
+    assert np.allclose(motion.states[1:, 2], expected)
+    assert np.all(np.abs(motion.states[:, 2]) >= 2.9)
+    # Longer than the caps: faster, within them, from the first sample to the last.
+    long = np.zeros((2, pr2.dof))
+    long[:, 0] = [0.0, 1.0]
+    for fps in (30, 240):
+        motion = trajectory_states(np.array([0.0, 1e4]), long, pr2, fps)
+        assert motion.duration == pytest.approx(min(MAX_DURATION, MAX_FRAMES / fps))
+        assert motion.scale == pytest.approx(1e4 / motion.duration)
+        assert len(motion.states) <= MAX_FRAMES + 1
+        assert motion.states[0, 0] == 0.0 and motion.states[-1, 0] == 1.0
+
+
+def test_a_damaged_trajectory_is_refused(
+    p3_replay: tuple[Path, Path], pr2: RobotModel, tmp_path: Path
+) -> None:
+    out, _ = p3_replay
+    result = load_result(out)
+    assert result.path is not None
+    view = view_of(result)
+    good = _timed(np.asarray(result.path.waypoints), pr2)
+    limited = next(i for i, j in enumerate(pr2.arm_joints) if j.kind != "continuous")
+    beyond = [row[:] for row in good["positions"]]
+    beyond[2][3 + limited] = pr2.arm_joints[limited].upper + 0.1
+    nan = [row[:] for row in good["velocities"]]
+    nan[1][0] = math.nan
+    cases: list[tuple[dict[str, Any], str]] = [
+        ({"joint_names": good["joint_names"][::-1]}, "trajectory.joint_names"),
+        ({"time": [t + 0.1 for t in good["time"]]}, "trajectory.time': starts at 0.1 s"),
+        (
+            {"time": [good["time"][0], *good["time"][2:0:-1], *good["time"][3:]]},
+            "trajectory.time': entry 2",
+        ),
+        ({"time": [0.0], "positions": good["positions"][:1]}, "trajectory.time'"),
+        ({"time": [0.0, math.inf, *good["time"][2:]]}, "trajectory.time'"),
+        ({"positions": good["positions"][:-1]}, "trajectory.positions"),
+        (
+            {"positions": [good["positions"][0][:-1], *good["positions"][1:]]},
+            "trajectory.positions",
+        ),
+        ({"positions": beyond}, f"trajectory.positions': {pr2.arm_joints[limited].name} ="),
+        ({"velocities": nan}, "trajectory.velocities"),
+        ({"accelerations": good["accelerations"][1:]}, "trajectory.accelerations"),
+        ({"velocity_limits": good["velocity_limits"][1:]}, "trajectory.velocity_limits"),
+        ({"acceleration_limits": [math.nan] * pr2.dof}, "trajectory.acceleration_limits"),
+        ({"duration": good["duration"] + 1}, "trajectory.duration"),
+    ]
+    for change, expected in cases:
+        damaged = result.model_copy(update={"trajectory": Trajectory(**{**good, **change})})
+        with pytest.raises(HsplanError, match=re.escape(f"field '{expected}")):
+            replay_page(view, damaged, source=out)
+    # Through the command line: exit 2, the file and the field named, no page.
+    data = json.loads(out.read_text())
+    file = tmp_path / "damaged.json"
+    file.write_text(json.dumps({**data, "trajectory": {**good, "positions": beyond}}))
+    page = tmp_path / "x.html"
+    run = runner.invoke(app, ["replay", str(file), "--html", str(page)])
+    assert run.exit_code == 2, run.output
+    assert "field 'trajectory.positions'" in run.stderr and str(file) in run.stderr
+    assert "Traceback" not in run.output and not page.exists()
 
 
 def test_long_paths_play_faster_within_the_frame_cap(pr2: RobotModel) -> None:
