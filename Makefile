@@ -22,7 +22,8 @@ demo: $(STAMP)
 	@echo "==> problem 1 with the harmonious planner (10 s)"
 	@mkdir -p results
 	@$(BIN)/hsplan plan p1_table --planner harmonious --time 10 --out $(DEMO).json --plot $(DEMO).png --html $(DEMO).html
-	@echo "==> demo done: result $(DEMO).json, picture $(DEMO).png, 3D replay $(DEMO).html (open it in a browser)"
+	@$(BIN)/hsplan export $(DEMO).json --format csv --out $(DEMO).csv
+	@echo "==> demo done: result $(DEMO).json, trajectory $(DEMO).csv, picture $(DEMO).png, 3D replay $(DEMO).html (open it in a browser)"
 
 lint: $(STAMP)
 	$(BIN)/ruff check hsplan tests benchmarks
