@@ -5,10 +5,11 @@
 of ``dof`` entries, positions [m] or [rad], velocities [m/s] or [rad/s], accelerations
 [m/s^2] or [rad/s^2], at times [s] from 0. This module only reads it, in two steps:
 
-1. :func:`check_trajectory` is the one check of a trajectory read from a file: the result has
-   a path and a trajectory of that path's entries; every array is ``n`` by ``dof`` and finite;
-   ``time`` starts at 0, increases by 1 ns at least (ROS counts nanoseconds) and ends at
-   ``duration``. A damaged file fails here, naming the field, and never half-way through a
+1. :func:`check_trajectory` is the one check of a trajectory read from a file (``replay``
+   calls it too): the result has a path and a trajectory of that path's entries; ``time`` has
+   two entries at least (the start and the goal), starts at 0, increases by 1 ns at least (ROS
+   counts nanoseconds) and ends at ``duration``; every array is ``n`` by ``dof`` and finite,
+   the limits positive. A damaged file fails here, naming the field, and never half-way through a
    format.
 2. A function of :data:`FORMATS` (name -> function, the names ``hsplan export --format``
    offers) turns a checked trajectory into text:
@@ -93,8 +94,10 @@ def check_trajectory(result: PlanResult, source: str | Path | None = None) -> Tr
     if not names or len(set(names)) < len(names):
         raise bad("joint_names", f"{_listed(names)}: not one distinct name per entry")
     dof, n = len(names), len(trajectory.time)
-    if n == 0:
-        raise bad("time", "empty; a trajectory has one sample at least")
+    if n < 2:
+        held = "no times" if n == 0 else "one time"
+        raise bad("time", f"{held}; a trajectory has two at least (the start and the goal)")
+    _check_time(bad, trajectory.time, trajectory.duration)
     for field in SAMPLED:
         rows = getattr(trajectory, field)
         if len(rows) != n:
@@ -102,7 +105,7 @@ def check_trajectory(result: PlanResult, source: str | Path | None = None) -> Tr
         for i, row in enumerate(rows):
             if len(row) != dof:
                 raise bad(field, f"row {i} has {len(row)} values, not one per entry ({dof})")
-        _check_finite(bad, field, np.asarray(rows, dtype=float), names)
+        _check_finite(bad, field, rows, names)
     for field in ("velocity_limits", "acceleration_limits"):
         limits = getattr(trajectory, field)
         if len(limits) != dof:
@@ -110,17 +113,16 @@ def check_trajectory(result: PlanResult, source: str | Path | None = None) -> Tr
         for name, limit in zip(names, limits, strict=True):
             if not (math.isfinite(limit) and limit > 0):
                 raise bad(field, f"entry {name} is {limit!r}, not a positive number")
-    _check_time(bad, trajectory.time, trajectory.duration)
     return trajectory
 
 
 def _check_finite(
-    bad: Callable[[str, str], ConfigError], field: str, values: np.ndarray, names: list[str]
+    bad: Callable[[str, str], ConfigError], field: str, rows: list[list[float]], names: list[str]
 ) -> None:
-    wrong = np.argwhere(~np.isfinite(values))
+    wrong = np.argwhere(~np.isfinite(np.asarray(rows, dtype=float)))
     if len(wrong):
         i, j = (int(k) for k in wrong[0])
-        raise bad(field, f"row {i}, entry {names[j]} is {values[i, j]!r}, not a finite number")
+        raise bad(field, f"row {i}, entry {names[j]} is {rows[i][j]!r}, not a finite number")
 
 
 def _check_time(bad: Callable[[str, str], ConfigError], time: list[float], duration: float) -> None:
@@ -128,17 +130,19 @@ def _check_time(bad: Callable[[str, str], ConfigError], time: list[float], durat
     if not np.all(np.isfinite(t)) or t.max() > MAX_DURATION:
         raise bad("time", f"not finite times within {MAX_DURATION:.0f} s")
     if t[0] != 0.0:
-        raise bad("time", f"starts at {time[0]!r}, not 0")
-    steps = np.diff(t)
-    if len(steps) and steps.min() < MIN_STEP:
-        i = int(np.argmin(steps)) + 1
+        raise bad("time", f"starts at {time[0]!r} s, not 0")
+    early = np.flatnonzero(np.diff(t) < MIN_STEP)
+    if len(early):
+        i = int(early[0]) + 1
         raise bad(
             "time",
-            f"not increasing: entry {i} ({time[i]!r}) is not after entry {i - 1} "
-            f"({time[i - 1]!r}) by 1 ns at least",
+            f"not increasing: entry {i} ({time[i]!r} s) is not after entry {i - 1} "
+            f"({time[i - 1]!r} s) by 1 ns at least",
         )
-    if not math.isclose(duration, time[-1], rel_tol=1e-9, abs_tol=1e-9):
-        raise bad("duration", f"{duration!r}, but field 'trajectory.time' ends at {time[-1]!r}")
+    if not (
+        math.isfinite(duration) and math.isclose(duration, time[-1], rel_tol=1e-9, abs_tol=1e-9)
+    ):
+        raise bad("duration", f"{duration!r} s, but field 'trajectory.time' ends at {time[-1]!r} s")
 
 
 def _listed(names: Sequence[str]) -> str:
