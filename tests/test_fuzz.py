@@ -1,5 +1,6 @@
-"""Fuzzing the inputs (hypothesis): mutated scene and robot documents, damaged YAML text and
-command lines, run in-process through the CLI's own entry point.
+"""Fuzzing the inputs (hypothesis): mutated scene and robot documents, damaged YAML text,
+mutated and damaged result files (as `export` reads them) and command lines, run in-process
+through the CLI's own entry point.
 
 Every input must end with exit code 0, 1 or 2, never a traceback, and an error must name the
 file or the option at fault. The runs are derandomised (the ``ci`` profile in conftest.py), so
@@ -24,8 +25,10 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner, Result
 
 from hsplan.cli import app
+from hsplan.trajectory.export import FORMATS
 
 from .conftest import ROOT, SCENES
+from .test_export import planned
 
 runner = CliRunner()
 TRIED: Counter[str] = Counter()
@@ -36,6 +39,7 @@ SCENE_DOCS = round(560 * SCALE)
 ROBOT_DOCS = round(440 * SCALE)
 TEXT_DOCS = round(220 * SCALE)
 COMMAND_LINES = round(120 * SCALE)
+RESULT_DOCS = round(200 * SCALE)
 #: Base scenes: small rooms (the house takes longer to load when a mutant stays valid).
 BASES = ["p1_table", "p3_shelf", "p5_bad_posture", "p6_narrow_passage"]
 ROBOT = ROOT / "configs" / "robots" / "pr2_right_arm.yaml"
@@ -229,6 +233,37 @@ def test_damaged_yaml_text(
     _check(runner.invoke(app, ["validate", str(path)]), str(path))
 
 
+@pytest.fixture(scope="module")
+def result_doc() -> dict[str, Any]:
+    """A result with a trajectory of a few samples (few enough that a mutation often hits the
+    path, the status or the trajectory's structure, not only one of its numbers)."""
+    return dict(json.loads(planned(samples=6).model_dump_json()))
+
+
+@settings(max_examples=RESULT_DOCS)
+@given(data=st.data())
+def test_mutated_result_files(
+    data: st.DataObject, workdir: Path, result_doc: dict[str, Any]
+) -> None:
+    """`export` reading a result mutated as the documents above are, its JSON text then cut
+    short or spliced with bytes half of the time, in every format."""
+    raw = json.dumps(data.draw(mutants([result_doc])), ensure_ascii=False).encode()
+    if data.draw(st.booleans()):
+        at = data.draw(st.integers(0, len(raw)))
+        kept = raw[at:] if data.draw(st.booleans()) else b""  # bytes spliced in, or cut short
+        raw = raw[:at] + data.draw(st.binary(max_size=8)) + kept
+    # Not *.json: the session's check validates every result JSON the suite writes against the
+    # schema, and a mutant need not pass it.
+    path = workdir / "result.mutant"
+    path.write_bytes(raw)
+    TRIED["result files"] += 1
+    name = data.draw(st.sampled_from(sorted(FORMATS)))
+    out = workdir / "export.out"
+    _check(
+        runner.invoke(app, ["export", str(path), "--format", name, "--out", str(out)]), str(path)
+    )
+
+
 # -- command lines ---------------------------------------------------------------------------
 
 OPTION_VALUES = st.one_of(NUMBERS.map(str), ODD_TEXT, st.text(max_size=10))
@@ -295,8 +330,8 @@ def test_command_lines(data: st.DataObject, workdir: Path) -> None:
 
 
 def test_enough_inputs_were_tried() -> None:
-    """The bar: at least 1,000 mutated scene and robot documents per run (the damaged texts
-    and command lines come on top; run with the tests above)."""
+    """The bar: at least 1,000 mutated scene and robot documents per run (the damaged texts,
+    result files and command lines come on top; run with the tests above)."""
     if not TRIED:
         pytest.skip("run with the fuzz tests above")
     documents = TRIED["scene documents"] + TRIED["robot documents"]
