@@ -344,6 +344,23 @@ def test_a_result_planned_without_a_trajectory(tmp_path: Path) -> None:
     )
 
 
+def test_a_result_whose_path_could_not_be_timed(tmp_path: Path) -> None:
+    data = json.loads(planned().model_dump_json())
+    data["trajectory"] = None
+    data["message"] = "no trajectory: trajectory sample at 6.550 s collides"
+    data["counters"]["time_trajectory"] = 0.6
+    source = tmp_path / "r.json"
+    source.write_text(json.dumps(data))
+    _refused(
+        _export(str(source), "--format", "csv"),
+        source,
+        "field 'trajectory'",
+        "holds a path that could not be timed (no trajectory: trajectory sample at 6.550 s",
+        "another seed",
+    )
+    assert "--no-trajectory" not in _export(str(source), "--format", "csv").stderr
+
+
 def test_bad_options(result_file: Path, tmp_path: Path) -> None:
     for args, expected in (
         (["--out", str(tmp_path / "missing" / "x.csv")], "option '--out'"),

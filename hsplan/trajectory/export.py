@@ -72,11 +72,17 @@ def check_trajectory(result: PlanResult, source: str | Path | None = None) -> Tr
         )
     trajectory = result.trajectory
     if trajectory is None:
+        held = f"field 'trajectory': the result of {result.scene} / {result.planner} holds a path"
+        command = f"hsplan plan {result.scene_file or result.scene} --planner {result.planner}"
+        if result.counters.time_trajectory > 0:  # timing ran, and the result says why it failed
+            raise HsplanError(
+                f"{held} that could not be timed ({result.message or 'no reason recorded'}); "
+                f"plan it again with another seed for another path: {command} --seed ...",
+                source=source,
+            )
         raise HsplanError(
-            f"field 'trajectory': the result of {result.scene} / {result.planner} holds a path "
-            "but no trajectory (it was planned with --no-trajectory, or by an hsplan without "
-            f"trajectories); plan it again without --no-trajectory: hsplan plan "
-            f"{result.scene_file or result.scene} --planner {result.planner} --seed "
+            f"{held} but no trajectory (it was planned with --no-trajectory, or by an hsplan "
+            f"without trajectories); plan it again without --no-trajectory: {command} --seed "
             f"{result.seed} ...",
             source=source,
         )
