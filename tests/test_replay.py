@@ -207,6 +207,9 @@ def test_trajectory_states_wrap_and_keep_the_caps(pr2: RobotModel) -> None:
     expected = wrap_angle(3.0 + turn * (motion.times[1:] - 0.25) / 2.0)
     assert np.allclose(motion.states[1:, 2], expected)
     assert np.all(np.abs(motion.states[:, 2]) >= 2.9)
+    # One sample (the start is the goal): the robot stands still for a frame.
+    motion = trajectory_states(np.zeros(1), positions[:1], pr2, 4)
+    assert motion.duration == 0.25 and np.array_equal(motion.states, positions[[0, 0]])
     # Longer than the caps: faster, within them, from the first sample to the last.
     long = np.zeros((2, pr2.dof))
     long[:, 0] = [0.0, 1.0]
@@ -231,30 +234,31 @@ def test_a_damaged_trajectory_is_refused(
     beyond[2][3 + limited] = pr2.arm_joints[limited].upper + 0.1
     nan = [row[:] for row in good["velocities"]]
     nan[1][0] = math.nan
+    turned = [row[:] for row in good["positions"]]
+    turned[1][2] = 4.0  # base_theta beyond pi
+    # What is damaged, and the field the message names (the wording is the shared check's,
+    # hsplan.trajectory.export.check_trajectory, but for the robot's bounds).
     cases: list[tuple[dict[str, Any], str]] = [
-        ({"joint_names": good["joint_names"][::-1]}, "trajectory.joint_names"),
-        ({"time": [t + 0.1 for t in good["time"]]}, "trajectory.time': starts at 0.1 s"),
+        ({"joint_names": good["joint_names"][::-1]}, "joint_names"),
+        ({"time": [t + 0.1 for t in good["time"]]}, "time"),
+        ({"time": [good["time"][0], *good["time"][2:0:-1], *good["time"][3:]]}, "time"),
+        ({"time": [0.0, math.inf, *good["time"][2:]]}, "time"),
+        ({"positions": good["positions"][:-1]}, "positions"),
+        ({"positions": [good["positions"][0][:-1], *good["positions"][1:]]}, "positions"),
         (
-            {"time": [good["time"][0], *good["time"][2:0:-1], *good["time"][3:]]},
-            "trajectory.time': entry 2",
+            {"positions": beyond},
+            f"positions': row 2 ({good['time'][2]:.3f} s), entry {pr2.arm_joints[limited].name} is",
         ),
-        ({"time": [0.0], "positions": good["positions"][:1]}, "trajectory.time'"),
-        ({"time": [0.0, math.inf, *good["time"][2:]]}, "trajectory.time'"),
-        ({"positions": good["positions"][:-1]}, "trajectory.positions"),
-        (
-            {"positions": [good["positions"][0][:-1], *good["positions"][1:]]},
-            "trajectory.positions",
-        ),
-        ({"positions": beyond}, f"trajectory.positions': {pr2.arm_joints[limited].name} ="),
-        ({"velocities": nan}, "trajectory.velocities"),
-        ({"accelerations": good["accelerations"][1:]}, "trajectory.accelerations"),
-        ({"velocity_limits": good["velocity_limits"][1:]}, "trajectory.velocity_limits"),
-        ({"acceleration_limits": [math.nan] * pr2.dof}, "trajectory.acceleration_limits"),
-        ({"duration": good["duration"] + 1}, "trajectory.duration"),
+        ({"positions": turned}, "positions': row 1"),
+        ({"velocities": nan}, "velocities"),
+        ({"accelerations": good["accelerations"][1:]}, "accelerations"),
+        ({"velocity_limits": good["velocity_limits"][1:]}, "velocity_limits"),
+        ({"acceleration_limits": [math.nan] * pr2.dof}, "acceleration_limits"),
+        ({"duration": good["duration"] + 1}, "duration"),
     ]
     for change, expected in cases:
         damaged = result.model_copy(update={"trajectory": Trajectory(**{**good, **change})})
-        with pytest.raises(HsplanError, match=re.escape(f"field '{expected}")):
+        with pytest.raises(HsplanError, match=re.escape(f"field 'trajectory.{expected}")):
             replay_page(view, damaged, source=out)
     # Through the command line: exit 2, the file and the field named, no page.
     data = json.loads(out.read_text())

@@ -39,7 +39,7 @@ from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, HsplanError
 from hsplan.io import check_distinct, is_file, not_a_file, write_atomic
 from hsplan.limits import MAX_FILE_BYTES, MAX_MAGNITUDE
-from hsplan.planning.result import PlanResult, Trajectory
+from hsplan.planning.result import PlanResult
 from hsplan.robot.metric import difference, wrap_angle
 from hsplan.robot.model import RobotModel
 from hsplan.viewer.meshes import (
@@ -181,7 +181,10 @@ def trajectory_states(
     ... [s] of its clock ``time`` (n,) and one at its end, interpolated linearly between its
     samples ``positions`` (n, dof), wrapping entries the short way round. It plays faster,
     ``scale`` times, where it would last more than :data:`MAX_DURATION` or take more than
-    :data:`MAX_FRAMES`; ``time`` increases from 0 (see :func:`_checked_trajectory`)."""
+    :data:`MAX_FRAMES`; ``time`` increases from 0 (see :func:`_checked_trajectory`). A
+    trajectory of one sample (the start is the goal) stands still for a frame."""
+    if len(time) == 1:
+        return Motion(positions[[0, 0]], 1.0 / fps, 1.0, np.array([0.0, 1.0 / fps]))
     total = float(time[-1])
     scale = max(1.0, total / MAX_DURATION, total * fps / MAX_FRAMES)
     played = total / scale
@@ -468,82 +471,35 @@ def _checked_path(result: PlanResult, robot: RobotModel, source: Path | None) ->
 def _checked_trajectory(
     result: PlanResult, robot: RobotModel, source: Path | None
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """The result's trajectory as (time (n,) [s], positions (n, dof)), checked against the
-    robot as :func:`_checked_path` checks the path (the error names the field); None when
-    the result has none. Call it after :func:`_checked_path`."""
-    trajectory = result.trajectory
-    if trajectory is None:
+    """The result's trajectory as (time (n,) [s], positions (n, dof)), None where it has none.
+
+    It is checked by :func:`hsplan.trajectory.export.check_trajectory` (the one check of a
+    trajectory read from a file: the path's joint names, arrays of ``n`` rows of ``dof``
+    finite values, time from 0 increasing to ``duration``), then against the robot's bounds;
+    each error names the field. Call it after :func:`_checked_path`, which checks that the
+    path's joint names are the robot's."""
+    if result.trajectory is None:
         return None
-    assert result.path is not None
-    if trajectory.joint_names != result.path.joint_names:
-        raise HsplanError(
-            f"field 'trajectory.joint_names': {', '.join(trajectory.joint_names)}; the path's "
-            f"are {', '.join(result.path.joint_names)}",
-            source=source,
-        )
-    dof = robot.dof
-    time = _finite(trajectory, "time", None, "values", source)
-    n = len(time)
-    later = np.diff(time) > 0
-    if n < 2 or time[0] != 0 or not np.all(later):
-        if n < 2:
-            why = f"{n} times, a trajectory has two at least"
-        elif time[0] != 0:
-            why = f"starts at {time[0]:g} s, not at 0"
-        else:
-            i = int(np.argmin(later))
-            why = f"entry {i + 1} ({time[i + 1]:g} s) is not later than entry {i} ({time[i]:g} s)"
-        raise HsplanError(f"field 'trajectory.time': {why}", source=source)
-    if not math.isclose(trajectory.duration, time[-1], rel_tol=1e-9, abs_tol=1e-9):
-        raise HsplanError(
-            f"field 'trajectory.duration': {trajectory.duration:g} s, the last time is "
-            f"{time[-1]:g} s",
-            source=source,
-        )
-    rows = f"{n} rows (one per time) of {dof}"
-    positions = _finite(trajectory, "positions", (n, dof), rows, source, MAX_MAGNITUDE)
-    for key in ("velocities", "accelerations"):
-        _finite(trajectory, key, (n, dof), rows, source, MAX_MAGNITUDE)
-    for key in ("velocity_limits", "acceleration_limits"):
-        _finite(trajectory, key, (dof,), str(dof), source)
-    # Wrapping entries (base heading, continuous joints) have bounds -pi, pi; the base's x and
-    # y are bounded by the scene, which the path is not checked against either.
+    # Imported here: the package imports TOPP-RA (0.7 s), which a result without one skips.
+    from hsplan.trajectory.export import check_trajectory
+
+    trajectory = check_trajectory(result, source)
+    time = np.asarray(trajectory.time, dtype=float)
+    positions = np.asarray(trajectory.positions, dtype=float)
+    # Wrapping entries (base heading, continuous joints) lie in [-pi, pi]; the base's x and y
+    # are bounded by the scene, which the path is not checked against either.
     lower = np.concatenate([[-MAX_MAGNITUDE, -MAX_MAGNITUDE, -math.pi], robot.arm_lower])
     upper = np.concatenate([[MAX_MAGNITUDE, MAX_MAGNITUDE, math.pi], robot.arm_upper])
     outside = (positions < lower - BOUNDS_SLACK) | (positions > upper + BOUNDS_SLACK)
     if np.any(outside):
         row, entry = (int(i[0]) for i in np.nonzero(outside))
-        raise HsplanError(
-            f"field 'trajectory.positions': {robot.joint_names[entry]} = "
-            f"{positions[row, entry]:.4g} at {time[row]:.3f} s (row {row}) is outside its "
-            f"bounds [{lower[entry]:.4g}, {upper[entry]:.4g}]",
+        raise ConfigError(
+            f"field 'trajectory.positions': row {row} ({time[row]:.3f} s), entry "
+            f"{robot.joint_names[entry]} is {positions[row, entry]:.6g}, outside its bounds "
+            f"[{lower[entry]:.6g}, {upper[entry]:.6g}]",
             source=source,
         )
     return time, positions
-
-
-def _finite(
-    trajectory: Trajectory,
-    key: str,
-    shape: tuple[int, ...] | None,
-    what: str,
-    source: Path | None,
-    bound: float = math.inf,
-) -> np.ndarray:
-    """``trajectory.<key>`` as an array of ``shape`` (None: any length) of finite values
-    within ±``bound``, or an error naming the field and ``what`` it should hold."""
-    values = getattr(trajectory, key)
-    try:
-        array = np.asarray(values, dtype=float)
-    except ValueError:  # ragged rows
-        array = np.empty((0, 0))
-    right = array.shape == shape if shape is not None else array.ndim == 1
-    if not (right and np.all(np.isfinite(array)) and np.all(np.abs(array) <= bound)):
-        within = f" within ±{bound:g}" if math.isfinite(bound) else ""
-        raise HsplanError(
-            f"field 'trajectory.{key}': not {what} finite values{within}", source=source
-        )
-    return array
 
 
 def regions_page(view: View, regions: ManipulationRegions, start: np.ndarray) -> str:
