@@ -9,8 +9,8 @@ of ``dof`` entries, positions [m] or [rad], velocities [m/s] or [rad/s], acceler
    calls it too): the result has a path and a trajectory of that path's entries; ``time`` has
    two entries at least (the start and the goal), starts at 0, increases by 1 ns at least (ROS
    counts nanoseconds) and ends at ``duration``; every array is ``n`` by ``dof`` and finite,
-   the limits positive. A damaged file fails here, naming the field, and never half-way through a
-   format.
+   the limits positive. A damaged file fails here, naming the field, never half-way through
+   a format.
 2. A function of :data:`FORMATS` (name -> function, the names ``hsplan export --format``
    offers) turns a checked trajectory into text:
 
