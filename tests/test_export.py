@@ -26,7 +26,8 @@ from hsplan.trajectory.export import FORMATS, SAMPLED, SUFFIXES, export, ros_dur
 runner = CliRunner()
 
 ARM = ["r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint",
-       "r_elbow_flex_joint", "r_forearm_roll_joint", "r_wrist_flex_joint", "r_wrist_roll_joint"]  # fmt: skip
+       "r_elbow_flex_joint", "r_forearm_roll_joint", "r_wrist_flex_joint",
+       "r_wrist_roll_joint"]  # fmt: skip
 NAMES = ["base_x", "base_y", "base_theta", *ARM]
 START = np.array([0.0, 0.0, 0.0, -0.5, 0.3, -1.0, -1.2, 0.0, -0.8, 0.1])
 GOAL = np.array([2.0, 1.0, 1.2, 0.4, 0.1, -1.3, -0.6, 0.5, -0.3, 2.5])
