@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import typer
+from rich.text import Text
 
 from hsplan.cli.base import Table, app
 
@@ -112,7 +113,7 @@ def _show(folder: Path, spec: BenchSpec, records: list[dict[str, Any]], claims: 
 
     table = Table(title=f"{spec.name}: {len(records)} runs (best of each column per scene: *)")
     for column in COLUMNS:
-        table.add_column(column)
+        table.add_column(Text(column))  # literal: "[s]" is not rich markup
     for cells in table_cells(rows(spec, records), mark="*"):
         table.add_row(*cells)
     out = console()
