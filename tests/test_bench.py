@@ -16,8 +16,9 @@ import pytest
 from typer.testing import CliRunner
 
 from hsplan.bench.bench import load_folder, run_bench
-from hsplan.bench.report import ompl_log, rows
-from hsplan.bench.spec import BenchSpec, Entry, RunKey, run_seed
+from hsplan.bench.report import COLUMNS, after_cells, ompl_log, rows, table_cells
+from hsplan.bench.runner import RunTask, run_one
+from hsplan.bench.spec import DEFAULT_SIMPLIFY_TIME, BenchSpec, Entry, RunKey, run_seed
 from hsplan.bench.store import RunStore
 from hsplan.cli import app
 
@@ -101,6 +102,14 @@ def test_bench_runs_resumes_and_reports(tmp_path: Path) -> None:
     assert all(r["status"] == "CRASHED" and "nonexistent" in r["message"] for r in broken)
     others = [(r["entry"], r["status"], r["message"]) for r in records if r["entry"] != "broken"]
     assert all(status == "SUCCESS" for _, status, _ in others), others
+    for r in records:
+        if r["status"] != "SUCCESS":
+            continue
+        name = f"{r['entry']} trial {r['trial']}"
+        assert r["simplified"] and r["final_cost"] <= r["raw_cost"] + 1e-9, name
+        assert r["trajectory_duration"] > 0, name
+        assert r["counters"]["time_simplify"] > 0 and r["counters"]["time_trajectory"] > 0, name
+        assert r["counters"]["time_simplify"] <= spec.simplify_time + 0.5, name
     assert {r["seed"] for r in records} == {run_seed(3, key) for key in spec.runs()}
     for name in ("report.md", "report.csv", "p1_table.log", "p1_table.png", "bench.json"):
         assert (folder / name).stat().st_size > 0, name
@@ -118,6 +127,47 @@ def test_bench_runs_resumes_and_reports(tmp_path: Path) -> None:
     report = runner.invoke(app, ["report", str(folder)])
     assert report.exit_code == 0, report.stderr
     assert "coupled" in report.stdout and "decoupled" in report.stdout
+    for column in ("raw cost median", "simplified cost median", "trajectory median [s]"):
+        assert column in report.stdout, column
+    text = (folder / "report.md").read_text()
+    assert "simplified cost median" in text and "## Simplification and timing" in text
+
+
+def _task(**changes: Any) -> RunTask:
+    data: dict[str, Any] = {
+        "scene": "p1_table",
+        "scene_file": str(ROOT / "scenes" / "p1_table.yaml"),
+        "label": "coupled",
+        "planner": "coupled",
+        "overrides": {},
+        "trial": 0,
+        "seed": 11,
+        "goal_seed": 3,
+        "time": 30.0,
+        "max_samples": 400,
+    }
+    data.update(changes)
+    return RunTask(**data)
+
+
+def test_simplification_and_timing_leave_the_planners_record_alone() -> None:
+    """The same run raw and untimed, then simplified and timed: the planner's own cost is the
+    same (simplification is after planning), the simplified one no higher."""
+    raw = run_one(_task(raw=True, trajectory=False))
+    done = run_one(_task())
+    assert raw["status"] == done["status"] == "SUCCESS", (raw["message"], done["message"])
+    assert raw["raw_cost"] == done["raw_cost"] == raw["final_cost"]
+    assert raw["raw_path_states"] == done["raw_path_states"] == raw["path_states"]
+    assert not raw["simplified"] and raw["trajectory_duration"] is None
+    assert raw["counters"]["time_simplify"] == raw["counters"]["time_trajectory"] == 0.0
+    assert done["simplified"] and done["final_cost"] <= done["raw_cost"]
+    assert done["trajectory_duration"] > 0
+
+    def planned(record: dict[str, Any]) -> Any:
+        trace = [(p["cost"], p["samples"]) for p in record["cost_trace"]]
+        return trace, record["counters"]["samples"], record["counters"]["vertices"]
+
+    assert planned(raw) == planned(done)
 
 
 def test_report_numbers_match_a_hand_made_runs_file() -> None:
@@ -133,22 +183,110 @@ def test_report_numbers_match_a_hand_made_runs_file() -> None:
         {"name": "arm", "time": 8.5, "initial_solution_time": 2.0},
     ]
     records = [
-        _record("p6_narrow_passage", "A", 0, initial_solution_time=1.0, final_cost=10.0),
-        _record("p6_narrow_passage", "A", 1, initial_solution_time=3.0, final_cost=8.0),
+        _solved("p6_narrow_passage", "A", 0, 1.0, raw=10.0, final=6.0, simplify=0.5, length=4.0),
+        _solved("p6_narrow_passage", "A", 1, 3.0, raw=8.0, final=7.0, simplify=0.3, length=6.0),
         _record("p6_narrow_passage", "A", 2, status="TIMED_OUT"),
-        _record(
-            "p6_narrow_passage", "B", 0, initial_solution_time=2.5, final_cost=7.0, stages=stages
-        ),
+        _solved("p6_narrow_passage", "B", 0, 2.5, raw=7.0, final=5.0, simplify=0.2, length=None),
         _record("p6_narrow_passage", "B", 1, status="CRASHED"),
         _record("p6_narrow_passage", "B", 2, status="OVERRAN"),
     ]
+    records[3]["stages"] = stages
     a, b = rows(spec, records)
     assert (a.runs, a.solved, a.timeouts, a.failed) == (3, 2, 1, 0)
     assert a.initial_mean == pytest.approx(2.0) and a.initial_median == pytest.approx(2.0)
     assert a.cost_mean == pytest.approx(9.0) and a.cost_median == pytest.approx(9.0)
+    assert a.simplified_mean == pytest.approx(6.5) and a.simplified_median == pytest.approx(6.5)
+    assert a.simplify_median == pytest.approx(0.4)
+    assert a.timed == 2 and a.trajectory_median == pytest.approx(5.0)
     assert (b.solved, b.timeouts, b.failed) == (1, 2, 2)
     assert (b.base_mean, b.arm_mean) == (pytest.approx(0.5), pytest.approx(2.0))
     assert b.cost_mean == pytest.approx(7.0) and a.base_mean is None
+    assert b.simplified_median == pytest.approx(5.0) and b.timed == 0
+    assert b.trajectory_median is None
+
+    # Table I's cost columns are the planners' own costs (the paper's), the simplified beside.
+    cells = {(c[0], c[1]): dict(zip(COLUMNS, c, strict=True)) for c in table_cells([a, b], "")}
+    assert cells["p6_narrow_passage", "A"]["raw cost mean"] == "9.00"
+    assert cells["p6_narrow_passage", "A"]["raw cost median"] == "9.00"
+    assert cells["p6_narrow_passage", "A"]["simplified cost median"] == "6.50"
+    assert cells["p6_narrow_passage", "B"]["raw cost median"] == "7.00"
+    assert after_cells([a, b], "") == [
+        ["p6_narrow_passage", "A", "2", "0.40", "2", "5.00"],
+        ["p6_narrow_passage", "B", "1", "0.20", "0", "-"],
+    ]
+
+
+def _solved(
+    scene: str,
+    entry: str,
+    trial: int,
+    initial: float,
+    *,
+    raw: float,
+    final: float,
+    simplify: float,
+    length: float | None,
+) -> dict[str, Any]:
+    """A solved run's record as the runner writes it: simplified, timed unless ``length``
+    is None."""
+    return _record(
+        scene,
+        entry,
+        trial,
+        initial_solution_time=initial,
+        raw_cost=raw,
+        final_cost=final,
+        simplified=True,
+        trajectory_duration=length,
+        counters={"time_simplify": simplify, "time_trajectory": 0.1 if length else 0.0},
+    )
+
+
+def test_a_bench_recorded_before_simplification_still_reads(tmp_path: Path) -> None:
+    """bench.json without the simplification keys and runs with only final_cost (what
+    benches wrote before paths were simplified): read as raw, untimed runs of the planners'
+    own costs; resuming them with today's defaults names the settings that differ."""
+    folder = tmp_path / "old"
+    folder.mkdir()
+    bench = _spec(trials=2).model_dump(mode="json")
+    for key in ("raw", "simplify_time", "trajectory"):
+        del bench[key]
+    (folder / "bench.json").write_text(json.dumps({"hsplan": "0.1.0", "bench": bench}))
+    lines = [
+        _record("p1_table", label, t, initial_solution_time=0.2, final_cost=5.0 + t, wall=1.0)
+        for label in ("coupled", "decoupled")
+        for t in range(2)
+    ]
+    (folder / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
+    spec, records = load_folder(folder)
+    assert spec.raw and not spec.trajectory
+    assert [r["raw_cost"] for r in records] == [5.0, 6.0, 5.0, 6.0]
+    assert not any(r["simplified"] for r in records)
+    coupled = rows(spec, records)[0]
+    assert coupled.cost_median == pytest.approx(5.5) and coupled.simplified_median is None
+    assert coupled.timed == 0 and coupled.simplify_median is None
+    report = runner.invoke(app, ["report", str(folder)])
+    assert report.exit_code == 0, report.stderr
+    assert "5.50" in report.stdout and "not simplified" in report.stdout
+    with pytest.raises(Exception, match="differs in raw, trajectory"):
+        RunStore.open(folder, _spec(trials=2), resume=True)
+    RunStore.open(folder, _spec(trials=2, raw=True, trajectory=False), resume=True)
+
+
+def test_bench_simplification_options_are_validated() -> None:
+    from hsplan.planning.simplify import SimplifyOptions
+
+    spec = _spec()
+    assert (spec.raw, spec.simplify_time, spec.trajectory) == (False, 0.5, True)
+    assert SimplifyOptions().time == DEFAULT_SIMPLIFY_TIME
+    assert _spec(simplify_time=2.0, trajectory=False).simplify_time == 2.0
+    for bad in ({"simplify_time": 0}, {"simplify_time": -1.0}, {"trajectory": "maybe"}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            _spec(**bad)
+    with pytest.raises(ValueError, match="no effect with raw: true"):
+        _spec(raw=True, simplify_time=2.0)
+    schema = BenchSpec.model_json_schema()["properties"]
+    assert all(schema[k]["description"] for k in ("raw", "simplify_time", "trajectory"))
 
 
 def test_ompl_benchmark_statistics_reads_the_logs(tmp_path: Path) -> None:
@@ -161,9 +299,12 @@ def test_ompl_benchmark_statistics_reads_the_logs(tmp_path: Path) -> None:
             t,
             wall=5.0,
             initial_solution_time=0.5,
-            final_cost=7.5,
+            raw_cost=7.5,
+            final_cost=6.0,
+            simplified=True,
+            trajectory_duration=9.0,
             cost_trace=trace,
-            counters={"vertices": 100, "state_checks": 1000},
+            counters={"vertices": 100, "state_checks": 1000, "time_simplify": 0.4},
             seed=t,
         )
         for label in ("coupled", "decoupled")
@@ -183,7 +324,12 @@ def test_ompl_benchmark_statistics_reads_the_logs(tmp_path: Path) -> None:
         planners = {r[0] for r in db.execute("SELECT name FROM plannerConfigs")}
         solved = db.execute("SELECT SUM(solved) FROM runs").fetchone()[0]
         progress = db.execute("SELECT COUNT(*) FROM progress").fetchone()[0]
+        after = db.execute(
+            "SELECT best_cost, simplified_cost, simplification_time, trajectory_duration "
+            "FROM runs WHERE solved = 1"
+        ).fetchall()
     assert runs == 6 and planners == {"coupled", "decoupled"} and solved == 5
+    assert set(after) == {(7.5, 6.0, 0.4, 9.0)}
     assert progress == 2 * 5
 
 
@@ -194,6 +340,11 @@ def test_ompl_benchmark_statistics_reads_the_logs(tmp_path: Path) -> None:
         (["no_such_scene", "--planners", "coupled"], "no_such_scene"),
         (["p1_table", "--planners", "coupled", "--trials", "0"], "--trials"),
         (["p1_table"], "--planners is needed"),
+        (["p1_table", "--planners", "coupled", "--simplify-time", "0"], "--simplify-time"),
+        (
+            ["p1_table", "--planners", "coupled", "--raw", "--simplify-time", "2"],
+            "no effect with raw: true",
+        ),
     ],
 )
 def test_bench_refuses_bad_input(tmp_path: Path, args: list[str], message: str) -> None:
@@ -230,6 +381,7 @@ def test_sigkill_midway_then_resume_completes_every_run_once(tmp_path: Path) -> 
     command = [sys.executable, "-c", "from hsplan.cli import main; main()", "bench", "p1_table"]
     command += ["--planners", "coupled,decoupled", "--trials", "4", "--time", "5"]
     command += ["--max-samples", "400", "--workers", "1", "--out", str(folder)]
+    command += ["--simplify-time", "0.05"]
     process = subprocess.Popen(
         command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
     )
@@ -248,6 +400,8 @@ def test_sigkill_midway_then_resume_completes_every_run_once(tmp_path: Path) -> 
     records = RunStore(folder).read()
     keys = [(r["scene"], r["entry"], r["trial"]) for r in records]
     assert len(keys) == 8 and len(set(keys)) == 8
+    assert load_folder(folder)[0].simplify_time == 0.05
+    assert all(r["counters"]["time_simplify"] < 0.5 for r in records if r["simplified"])
 
 
 def test_dask_executor_gives_the_same_rows(tmp_path: Path) -> None:
@@ -255,7 +409,10 @@ def test_dask_executor_gives_the_same_rows(tmp_path: Path) -> None:
     spec = _spec(trials=1)
     local = run_bench(spec, tmp_path / "local", workers=2)
     dask = run_bench(spec, tmp_path / "dask", executor="dask")
-    strip = ("pid", "wall", "cost_trace", "counters", "initial_solution_time", "stages")
+    timings = ("pid", "wall", "cost_trace", "counters", "initial_solution_time", "stages")
+    # Simplification has a time limit, so what it does depends on the machine's speed.
+    simplified = ("final_cost", "path_states", "trajectory_duration")
+    strip = timings + simplified
     assert [
         {k: v for k, v in r.items() if k not in strip}
         for r in sorted(dask.records, key=lambda r: (r["entry"], r["trial"]))

@@ -12,7 +12,7 @@ from pydantic import ValidationError
 
 from hsplan.bench.runner import run_dask, run_local, tasks
 from hsplan.bench.spec import BenchSpec, Entry, load_bench
-from hsplan.bench.store import RunStore
+from hsplan.bench.store import RunStore, upgrade_bench
 from hsplan.config.data import find_config, resolve_scene
 from hsplan.config.loading import load_scene
 from hsplan.errors import ConfigError
@@ -39,9 +39,14 @@ def spec_from_options(
     time: float | None,
     seed: int | None,
     max_samples: int | None = None,
+    raw: bool = False,
+    simplify_time: float | None = None,
+    trajectory: bool = True,
 ) -> BenchSpec:
     """A bench from the command line: one bench file (options override its fields) or scene
-    names with ``--planners`` (each planner an entry labelled by its name)."""
+    names with ``--planners`` (each planner an entry labelled by its name). ``raw`` and
+    ``trajectory=False`` (``--raw``, ``--no-trajectory``) turn simplification and timing off;
+    left at their defaults they keep the file's settings."""
     if len(source) == 1 and not source[0].endswith((".yaml", ".yml")):
         bundled = find_config("benchmarks", source[0])
         if bundled is not None:
@@ -62,16 +67,20 @@ def spec_from_options(
             raise ConfigError(
                 "--planners is needed with scenes, e.g. --planners harmonious,coupled"
             )
-        spec = BenchSpec(
-            name="bench",
-            scenes=list(source),
-            entries=_entries(planners),
-            trials=trials or 10,
-            time=time or 30.0,
-            max_samples=max_samples,
-            seed=seed or 0,
-        )
-        return spec
+        data: dict[str, Any] = {
+            "name": "bench",
+            "scenes": list(source),
+            "entries": _entries(planners),
+            "trials": trials or 10,
+            "time": time or 30.0,
+            "max_samples": max_samples,
+            "seed": seed or 0,
+            "raw": raw,
+            "trajectory": trajectory,
+        }
+        if simplify_time is not None:
+            data["simplify_time"] = simplify_time
+        return _validated(data)
     update: dict[str, Any] = {}
     if trials is not None:
         update["trials"] = trials
@@ -81,7 +90,27 @@ def spec_from_options(
         update["seed"] = seed
     if max_samples is not None:
         update["max_samples"] = max_samples
-    return BenchSpec.model_validate({**spec.model_dump(), **update})
+    if raw:
+        update["raw"] = True
+    if simplify_time is not None:
+        update["simplify_time"] = simplify_time
+    if not trajectory:
+        update["trajectory"] = False
+    return _validated({**spec.model_dump(), **update})
+
+
+def _validated(data: dict[str, Any]) -> BenchSpec:
+    """The bench the options make; a contradiction between them (``--raw`` with a
+    simplification time) is a message, not a traceback."""
+    try:
+        return BenchSpec.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"])
+        message = str(first["msg"]).removeprefix("Value error, ")
+        raise ConfigError(
+            f"the bench with these options is not valid: {where + ': ' if where else ''}{message}"
+        ) from None
 
 
 def _is_bench(path: str) -> bool:
@@ -169,7 +198,7 @@ def load_folder(folder: Path) -> tuple[BenchSpec, list[dict[str, Any]]]:
     if recorded is None:
         raise ConfigError(f"DIR {folder} holds no bench.json: not a bench folder of hsplan")
     try:
-        spec = BenchSpec.model_validate(recorded["bench"])
+        spec = BenchSpec.model_validate(upgrade_bench(recorded["bench"]))
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"]) or "(top level)"

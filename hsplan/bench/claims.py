@@ -5,7 +5,7 @@ ablation overrides (the multi-goal one where there are several), ``decoupled``, 
 (one goal), and for the ablation ``harmonious`` with ``knn: original`` or a ``volume_scale``.
 Problems are recognised by the scene names of the bundled six (``p1_...`` to ``p6_...``).
 A claim compares medians over the trials; an unsolved run counts as infinitely slow and
-costly. A claim whose entries or scenes are not in the bench is reported as not tested.
+costly. Costs are the planners' own (``raw_cost``), before simplification, as in the paper. A claim whose entries or scenes are not in the bench is reported as not tested.
 """
 
 from __future__ import annotations
@@ -106,7 +106,7 @@ def check_claims(spec: BenchSpec, records: list[dict[str, Any]]) -> list[Claim]:
             problems,
             ours,
             decoupled,
-            "final_cost",
+            "raw_cost",
             [1, 2, 3, 4, 5],
             "lower final cost than decoupled",
         ),
@@ -115,7 +115,7 @@ def check_claims(spec: BenchSpec, records: list[dict[str, Any]]) -> list[Claim]:
             problems,
             ours,
             coupled,
-            "final_cost",
+            "raw_cost",
             [1, 2, 3, 4, 5, 6],
             "lower final cost than coupled",
         ),
@@ -202,8 +202,8 @@ def _ablation(spec: BenchSpec, records: list[dict[str, Any]], p4: str | None) ->
         a_t, b_t = timeouts(base.label), timeouts(original.label)
         a_i = _stat(records, p4, base.label, "initial_solution_time")
         b_i = _stat(records, p4, original.label, "initial_solution_time")
-        a_c = _stat(records, p4, base.label, "final_cost")
-        b_c = _stat(records, p4, original.label, "final_cost")
+        a_c = _stat(records, p4, base.label, "raw_cost")
+        b_c = _stat(records, p4, original.label, "raw_cost")
         held = a_t <= b_t and a_i <= b_i and a_c <= b_c
         out.append(
             Claim(
@@ -216,9 +216,9 @@ def _ablation(spec: BenchSpec, records: list[dict[str, Any]], p4: str | None) ->
     if p4 is None or base is None or small is None or large is None:
         out.append(Claim(vol_text, None, "the bench lacks problem 4 or the volume entries"))
     else:
-        one = _stat(records, p4, base.label, "final_cost")
-        s = _stat(records, p4, small.label, "final_cost")
-        big = _stat(records, p4, large.label, "final_cost")
+        one = _stat(records, p4, base.label, "raw_cost")
+        s = _stat(records, p4, small.label, "raw_cost")
+        big = _stat(records, p4, large.label, "raw_cost")
         out.append(
             Claim(
                 vol_text,

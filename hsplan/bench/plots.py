@@ -1,6 +1,8 @@
 """Plots of a bench: per scene, the cost over time of every entry (median and quartile band of
-the best cost so far, drawn once half the runs have a path, like the paper's Fig. 5), the
-share of runs solved over time, and the distribution of initial-solution times."""
+the best cost so far, drawn once half the runs have a path, like the paper's Fig. 5) with the
+simplified paths' cost after the budget (a diamond at the median, quartiles as error bars,
+joined to the planner's final median by a dashed line), the share of runs solved over time,
+and the distribution of initial-solution times."""
 
 from __future__ import annotations
 
@@ -12,6 +14,8 @@ import numpy as np
 from hsplan.bench.spec import BenchSpec
 
 GRID = 200  #: time points of the curves
+#: Where the simplified costs are drawn, past the budget: entry k at (1 + STEP * (k + 1)) * time.
+STEP = 0.025
 
 
 def best_cost_curves(runs: list[dict[str, Any]], times: np.ndarray) -> np.ndarray:
@@ -40,6 +44,7 @@ def write_plots(folder: Path, spec: BenchSpec, records: list[dict[str, Any]]) ->
     for scene in spec.scenes:
         fig, (cost_ax, solved_ax, initial_ax) = plt.subplots(1, 3, figsize=(15, 4.2))
         labels, initials = [], []
+        simplified_any = False
         for k, entry in enumerate(spec.entries):
             runs = [r for r in records if r["scene"] == scene and r["entry"] == entry.label]
             if not runs:
@@ -54,10 +59,34 @@ def write_plots(folder: Path, spec: BenchSpec, records: list[dict[str, Any]]) ->
             cost_ax.plot(times[shown], median[shown], color=colour, label=entry.label)
             band = shown & np.isfinite(high)
             cost_ax.fill_between(times[band], low[band], high[band], color=colour, alpha=0.2)
+            simplified = [
+                r["final_cost"]
+                for r in runs
+                if r.get("status") == "SUCCESS" and r.get("simplified")
+            ]
+            if simplified:
+                low_s, mid_s, high_s = np.percentile(simplified, [25, 50, 75])
+                at = spec.time * (1.0 + STEP * (k + 1))
+                cost_ax.errorbar(
+                    [at],
+                    [mid_s],
+                    yerr=[[mid_s - low_s], [high_s - mid_s]],
+                    color=colour,
+                    marker="D",
+                    markersize=5,
+                    capsize=2,
+                )
+                if shown[-1]:
+                    cost_ax.plot([times[-1], at], [median[-1], mid_s], color=colour, ls="--", lw=1)
+                simplified_any = True
             solved_ax.plot(times, np.isfinite(curves).mean(axis=0), color=colour)
             labels.append(entry.label)
             initials.append(
                 [r["initial_solution_time"] for r in runs if r.get("status") == "SUCCESS"]
+            )
+        if simplified_any:
+            cost_ax.plot(
+                [], [], color="grey", ls="--", marker="D", markersize=5, label="simplified"
             )
         cost_ax.set(xlabel="time [s]", ylabel="best cost (Eq. 3)", title=f"{scene}: cost")
         cost_ax.legend(fontsize=8)

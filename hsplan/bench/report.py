@@ -3,8 +3,11 @@ table), OMPL benchmark logs that ``ompl_benchmark_statistics`` reads, and plots.
 
 Statistics follow the paper: time-outs (runs without a path), the mean and median initial
 solution time over the solved runs (with the decoupled planner's base / arm split beside it),
-and the mean and median final cost over the solved runs. Runs that crashed or overran count as
-time-outs and are reported in their own column.
+and the mean and median final cost over the solved runs: the cost of the planner's own path
+(``raw_cost``), as the paper compares them, with the median cost after simplification beside
+it. Runs that crashed or overran count as time-outs and are reported in their own column. A
+second table gives what happens after planning, off its clock: the median simplification time
+and the median duration of the timed trajectories.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import io
 import math
 import socket
 import statistics
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -52,8 +56,13 @@ class Row:
     initial_median: float | None
     base_mean: float | None  #: decoupled: mean first-path time of the base stage(s)
     arm_mean: float | None  #: decoupled: mean first-path time of the tuck and arm stages
-    cost_mean: float | None
+    cost_mean: float | None  #: of the planners' own paths (raw_cost), as the paper
     cost_median: float | None
+    simplified_mean: float | None  #: of the simplified paths (None: not simplified)
+    simplified_median: float | None
+    simplify_median: float | None  #: [s] simplification time
+    timed: int  #: solved runs with a trajectory
+    trajectory_median: float | None  #: [s] trajectory duration
 
 
 def _mean(values: list[float]) -> float | None:
@@ -81,6 +90,10 @@ def rows(spec: BenchSpec, records: list[dict[str, Any]]) -> list[Row]:
             stages = [r["stages"] for r in good if r.get("stages")]
             base = [_stage_sum(s, ("base",)) for s in stages]
             arm = [_stage_sum(s, ("tuck", "arm")) for s in stages]
+            simplified = [r for r in good if r.get("simplified")]
+            durations = [
+                r["trajectory_duration"] for r in good if r.get("trajectory_duration") is not None
+            ]
             out.append(
                 Row(
                     scene=scene,
@@ -93,8 +106,13 @@ def rows(spec: BenchSpec, records: list[dict[str, Any]]) -> list[Row]:
                     initial_median=_median([r["initial_solution_time"] for r in good]),
                     base_mean=_mean(base) if stages else None,
                     arm_mean=_mean(arm) if stages else None,
-                    cost_mean=_mean([r["final_cost"] for r in good]),
-                    cost_median=_median([r["final_cost"] for r in good]),
+                    cost_mean=_mean([r["raw_cost"] for r in good]),
+                    cost_median=_median([r["raw_cost"] for r in good]),
+                    simplified_mean=_mean([r["final_cost"] for r in simplified]),
+                    simplified_median=_median([r["final_cost"] for r in simplified]),
+                    simplify_median=_median([r["counters"]["time_simplify"] for r in simplified]),
+                    timed=len(durations),
+                    trajectory_median=_median(durations),
                 )
             )
     return out
@@ -119,8 +137,18 @@ COLUMNS = (
     "initial mean [s]",
     "initial median [s]",
     "base / arm mean [s]",
-    "cost mean",
-    "cost median",
+    "raw cost mean",
+    "raw cost median",
+    "simplified cost median",
+)
+#: The table of what follows planning (simplification and timing, off the planning clock).
+AFTER_COLUMNS = (
+    "scene",
+    "entry",
+    "solved",
+    "simplification median [s]",
+    "timed",
+    "trajectory median [s]",
 )
 
 
@@ -133,24 +161,30 @@ def _best(values: list[float | None]) -> float | None:
     return min(finite) if finite else None
 
 
+def _scenes(table: list[Row]) -> list[list[Row]]:
+    """The rows scene by scene."""
+    return [[r for r in table if r.scene == s] for s in dict.fromkeys(r.scene for r in table)]
+
+
+def _marker(group: list[Row], names: tuple[str, ...], mark: str) -> Callable[[Row, str, str], str]:
+    """``cell(row, name, text)``: ``text``, marked when the row has the scene's best (lowest)
+    value of ``name``."""
+    best = {name: _best([getattr(r, name) for r in group]) for name in names}
+
+    def cell(row: Row, name: str, text: str) -> str:
+        value = getattr(row, name)
+        hit = value is not None and best[name] is not None and value == best[name]
+        return f"{mark}{text}{mark}" if hit and mark else text
+
+    return cell
+
+
 def table_cells(table: list[Row], mark: str = "**") -> list[list[str]]:
     """The rows as text cells; the best (lowest) value of each column per scene marked."""
     cells = []
-    for scene in dict.fromkeys(r.scene for r in table):
-        group = [r for r in table if r.scene == scene]
-        best = {
-            "timeouts": min(r.timeouts for r in group),
-            "initial_mean": _best([r.initial_mean for r in group]),
-            "initial_median": _best([r.initial_median for r in group]),
-            "cost_mean": _best([r.cost_mean for r in group]),
-            "cost_median": _best([r.cost_median for r in group]),
-        }
-
-        def cell(row: Row, name: str, text: str, best: dict[str, Any] = best) -> str:
-            value = getattr(row, name)
-            hit = value is not None and best[name] is not None and value == best[name]
-            return f"{mark}{text}{mark}" if hit and mark else text
-
+    for group in _scenes(table):
+        names = ("timeouts", "initial_mean", "initial_median", "cost_mean", "cost_median")
+        cell = _marker(group, (*names, "simplified_median"), mark)
         for row in group:
             split = (
                 f"{_num(row.base_mean)} / {_num(row.arm_mean)}" if row.base_mean is not None else ""
@@ -167,9 +201,46 @@ def table_cells(table: list[Row], mark: str = "**") -> list[list[str]]:
                     split,
                     cell(row, "cost_mean", _num(row.cost_mean)),
                     cell(row, "cost_median", _num(row.cost_median)),
+                    cell(row, "simplified_median", _num(row.simplified_median)),
                 ]
             )
     return cells
+
+
+def after_cells(table: list[Row], mark: str = "**") -> list[list[str]]:
+    """The rows' simplification and timing as text cells (:data:`AFTER_COLUMNS`); the
+    shortest trajectory of each scene marked."""
+    cells = []
+    for group in _scenes(table):
+        cell = _marker(group, ("trajectory_median",), mark)
+        for row in group:
+            cells.append(
+                [
+                    row.scene,
+                    row.entry,
+                    str(row.solved),
+                    _num(row.simplify_median),
+                    str(row.timed),
+                    cell(row, "trajectory_median", _num(row.trajectory_median)),
+                ]
+            )
+    return cells
+
+
+def after_note(spec: BenchSpec) -> str:
+    """What the costs and the second table mean for this bench."""
+    simplified = (
+        "the planners' paths were not simplified (raw)"
+        if spec.raw
+        else f"simplified cost: after up to {spec.simplify_time:g} s of path simplification"
+    )
+    paths = "the planners' paths" if spec.raw else "the simplified paths"
+    timed = (
+        f"trajectories: {paths} timed under the robot's limits"
+        if spec.trajectory
+        else "paths not timed"
+    )
+    return f"raw cost: the planner's own path, as in the paper's Table I; {simplified}; {timed}"
 
 
 def markdown(spec: BenchSpec, table: list[Row]) -> str:
@@ -178,10 +249,20 @@ def markdown(spec: BenchSpec, table: list[Row]) -> str:
         head += f"{spec.description.strip()}\n\n"
     budget = f"{spec.trials} trials of {spec.time:g} s per entry and scene, base seed {spec.seed}"
     lines = [f"{head}{budget}; best of each column per scene in bold.\n"]
-    lines.append("| " + " | ".join(COLUMNS) + " |")
-    lines.append("|" + "---|" * len(COLUMNS))
-    lines += ["| " + " | ".join(row) + " |" for row in table_cells(table)]
+    lines.append(f"{after_note(spec)}.\n")
+    lines += _markdown_table(COLUMNS, table_cells(table))
+    lines.append("\n## Simplification and timing\n")
+    lines.append(
+        "After planning, off its clock: median simplification time, runs timed, median "
+        "trajectory duration (the shortest in bold).\n"
+    )
+    lines += _markdown_table(AFTER_COLUMNS, after_cells(table))
     return "\n".join(lines) + "\n"
+
+
+def _markdown_table(columns: tuple[str, ...], cells: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    return lines + ["| " + " | ".join(row) + " |" for row in cells]
 
 
 def csv_text(table: list[Row]) -> str:
@@ -225,6 +306,9 @@ def ompl_log(spec: BenchSpec, scene: str, records: list[dict[str, Any]]) -> str:
         ("status", "ENUM"),
         ("initial solution time", "REAL"),
         ("best cost", "REAL"),
+        ("simplification time", "REAL"),
+        ("simplified cost", "REAL"),
+        ("trajectory duration", "REAL"),
         ("graph states", "INTEGER"),
         ("valid state checks", "INTEGER"),
         ("seed", "INTEGER"),
@@ -241,13 +325,17 @@ def ompl_log(spec: BenchSpec, scene: str, records: list[dict[str, Any]]) -> str:
         lines.append(f"{len(mine)} runs")
         for r in mine:
             counters = r.get("counters") or {}
+            simplified = solved(r) and bool(r.get("simplified"))
             status = r.get("status", "CRASHED")
             values = [
                 _log(r.get("wall")),
                 "1" if solved(r) else "0",
                 str(STATUSES.index(status) if status in STATUSES else STATUSES.index("CRASHED")),
                 _log(r.get("initial_solution_time") if solved(r) else None),
-                _log(r.get("final_cost") if solved(r) else None),
+                _log(r.get("raw_cost") if solved(r) else None),
+                _log(counters.get("time_simplify") if simplified else None),
+                _log(r.get("final_cost") if simplified else None),
+                _log(r.get("trajectory_duration") if solved(r) else None),
                 str(int(counters.get("vertices", 0))),
                 str(int(counters.get("state_checks", 0))),
                 str(int(r.get("seed", 0))),

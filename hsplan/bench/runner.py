@@ -7,6 +7,13 @@ it. The parent hands one run at a time to each worker and watches it: a worker t
 budget by a margin (:func:`deadline`) has its worker killed and is recorded as ``OVERRAN``; a
 run that raises is ``CRASHED`` with the error. In every case the bench goes on, with a fresh
 worker where one was lost. Every finished run goes to the store at once.
+
+A run plans, then simplifies its path and times it (as ``hsplan plan`` does), unless the bench
+says ``raw`` or ``trajectory: false``. Its planning times (``wall``, ``initial_solution_time``,
+the cost trace) are the planner's alone; simplification and timing are recorded apart
+(``counters.time_simplify``, ``counters.time_trajectory``), and the run's record keeps both
+costs: ``raw_cost``, the planner's own (what the paper's tables compare), and ``final_cost``,
+that of the path to execute (the simplified one; equal to ``raw_cost`` when ``raw``).
 """
 
 from __future__ import annotations
@@ -24,7 +31,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from hsplan import __version__
-from hsplan.bench.spec import BenchSpec, RunKey, run_seed
+from hsplan.bench.spec import DEFAULT_SIMPLIFY_TIME, BenchSpec, RunKey, run_seed
 
 #: Environment of every worker: one thread each.
 ONE_THREAD = {
@@ -39,7 +46,7 @@ OVERRUN_SLACK = 10.0
 
 
 def deadline(budget_time: float) -> float:
-    """Seconds a run may take (scene loading included) before it is stopped as OVERRAN."""
+    """Seconds a run given ``budget_time`` [s] may take before it is stopped as OVERRAN."""
     return OVERRUN_FACTOR * budget_time + OVERRUN_SLACK
 
 
@@ -57,10 +64,19 @@ class RunTask:
     goal_seed: int  #: the scene's goal resolution seed (the same for every run of the scene)
     time: float
     max_samples: int | None
+    raw: bool = False  #: no simplification
+    simplify_time: float = DEFAULT_SIMPLIFY_TIME  #: [s]
+    trajectory: bool = True  #: time the path
 
     @property
     def key(self) -> RunKey:
         return RunKey(self.scene, self.label, self.trial)
+
+    @property
+    def allowance(self) -> float:
+        """Seconds the run's limits allow after its scene is loaded: the planning budget and
+        the simplification's (timing, which has no limit, is in the overrun slack)."""
+        return self.time + (0.0 if self.raw else self.simplify_time)
 
 
 def tasks(spec: BenchSpec, scene_files: dict[str, str], skip: set[RunKey]) -> list[RunTask]:
@@ -82,6 +98,9 @@ def tasks(spec: BenchSpec, scene_files: dict[str, str], skip: set[RunKey]) -> li
                 goal_seed=spec.seed,
                 time=spec.time,
                 max_samples=spec.max_samples,
+                raw=spec.raw,
+                simplify_time=spec.simplify_time,
+                trajectory=spec.trajectory,
             )
         )
     return out
@@ -99,8 +118,9 @@ def run_one(task: RunTask, started: Callable[[], None] | None = None) -> dict[st
     t0 = time.perf_counter()
     base = {**_identity(task), "pid": os.getpid()}
     try:
-        from hsplan.planning import Budget, plan
+        from hsplan.planning import Budget, PlanStatus, SimplifyOptions, plan
         from hsplan.problem import load_problem
+        from hsplan.trajectory import add_trajectory
 
         cached = (task.scene_file, task.goal_seed)
         if cached not in _PROBLEMS:
@@ -110,9 +130,13 @@ def run_one(task: RunTask, started: Callable[[], None] | None = None) -> dict[st
         if started is not None:
             started()
         budget = Budget(time=task.time, max_samples=task.max_samples)
+        simplify = None if task.raw else SimplifyOptions(time=task.simplify_time)
         began = time.perf_counter()
-        result = plan(problem, task.planner, budget, task.seed, task.overrides)
-        wall = time.perf_counter() - began
+        result = plan(problem, task.planner, budget, task.seed, task.overrides, simplify=simplify)
+        # The planning clock, comparable with runs of planners that were never simplified.
+        wall = time.perf_counter() - began - result.counters.time_simplify
+        if task.trajectory and result.status is PlanStatus.SUCCESS:
+            result = add_trajectory(problem, result)
     except Exception as exc:
         return {
             **base,
@@ -130,12 +154,18 @@ def run_one(task: RunTask, started: Callable[[], None] | None = None) -> dict[st
         "message": result.message,
         "wall": wall,
         "initial_solution_time": result.initial_solution_time,
+        "raw_cost": result.raw_cost,
         "final_cost": result.final_cost,
+        "simplified": simplify is not None and result.status is PlanStatus.SUCCESS,
+        "trajectory_duration": (
+            result.trajectory.duration if result.trajectory is not None else None
+        ),
         "cost_trace": [p.model_dump() for p in result.cost_trace],
         "counters": result.counters.model_dump(),
         "stopped_by": result.stopped_by,
         "stages": [s.model_dump() for s in result.stages] if result.stages else None,
         "path_states": len(result.path.waypoints) if result.path is not None else 0,
+        "raw_path_states": len(result.raw_path.waypoints) if result.raw_path is not None else 0,
     }
 
 
@@ -297,7 +327,7 @@ def run_local(
 def _limit(worker: _Worker) -> float:
     """Seconds the worker's current phase may take."""
     assert worker.task is not None
-    return deadline(worker.task.time) if worker.planning else LOAD_TIMEOUT
+    return deadline(worker.task.allowance) if worker.planning else LOAD_TIMEOUT
 
 
 def _death(worker: _Worker) -> str:

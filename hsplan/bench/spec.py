@@ -5,6 +5,10 @@ command-line options. Every run is one (scene, entry, trial); its planner seed i
 from the base seed, the scene, the entry's label and the trial (:func:`run_seed`), so the
 same bench repeats exactly and no two runs share a seed. All entries and trials of a scene plan
 to the same goal configuration (resolved once per scene with the base seed).
+
+After planning, every run's path is simplified and timed as ``hsplan plan`` does by default
+(``raw``, ``simplify_time``, ``trajectory``); both happen off the planning clock, and the
+record keeps the planner's own cost (the paper's tables) beside the simplified one.
 """
 
 from __future__ import annotations
@@ -18,6 +22,10 @@ from pydantic import Field, field_validator, model_validator
 from hsplan.config.base import FileName, Frozen
 from hsplan.config.loading import load_model
 from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME, MAX_TRIALS
+
+#: Simplification time of a run [s]: ``hsplan plan``'s default (``SimplifyOptions().time``),
+#: repeated here so that reading a bench file does not load the planners.
+DEFAULT_SIMPLIFY_TIME = 0.5
 
 
 class Entry(Frozen):
@@ -45,6 +53,23 @@ class BenchSpec(Frozen):
     seed: int = Field(
         default=0, ge=0, le=MAX_SEED, description="Base seed (goal resolution, run seeds)."
     )
+    raw: bool = Field(
+        default=False,
+        description="Keep the planners' paths as they are, without simplification (as "
+        "hsplan plan --raw); the simplified cost and simplification time are then not reported.",
+    )
+    simplify_time: float = Field(
+        default=DEFAULT_SIMPLIFY_TIME,
+        gt=0,
+        le=MAX_TIME,
+        description="Wall-clock limit of each run's path simplification [s], after planning and "
+        "off its clock (as hsplan plan --simplify-time).",
+    )
+    trajectory: bool = Field(
+        default=True,
+        description="Time each run's path under the robot's limits and record the trajectory's "
+        "duration [s] (as hsplan plan; false: as --no-trajectory).",
+    )
 
     @field_validator("entries")
     @classmethod
@@ -59,6 +84,15 @@ class BenchSpec(Frozen):
     def _distinct_scenes(self) -> BenchSpec:
         if len(set(self.scenes)) != len(self.scenes):
             raise ValueError("a scene is listed twice")
+        return self
+
+    @model_validator(mode="after")
+    def _simplify_time_needs_simplification(self) -> BenchSpec:
+        if self.raw and self.simplify_time != DEFAULT_SIMPLIFY_TIME:
+            raise ValueError(
+                f"simplify_time {self.simplify_time:g} has no effect with raw: true (which "
+                "turns simplification off); drop one of them"
+            )
         return self
 
     def runs(self) -> list[RunKey]:

@@ -4,6 +4,11 @@ JSON line per finished run, appended, flushed and fsynced at once).
 A bench that is interrupted in any way (Ctrl-C, kill -9, a crashed worker, a reboot) loses at
 most the runs in flight: every finished run is on disk as a whole line. A torn last line (the
 process killed during a write) is ignored on reading, and that run is run again on resume.
+
+The format grows by new keys only, and what older hsplan versions wrote is read as what they
+did (:func:`upgrade_bench`, :func:`upgrade_record`): benches recorded before paths were
+simplified and timed (no ``raw`` key in ``bench.json``, no ``raw_cost`` in a run) read as
+``raw: true, trajectory: false``, their runs' ``final_cost`` as the planner's own cost.
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from hsplan import __version__
-from hsplan.bench.spec import BenchSpec, RunKey
+from hsplan.bench.spec import DEFAULT_SIMPLIFY_TIME, BenchSpec, RunKey
 from hsplan.errors import ConfigError
 from hsplan.io import write_atomic
 
@@ -22,8 +27,39 @@ BENCH_FILE = "bench.json"
 RUNS_FILE = "runs.jsonl"
 
 
+#: What a bench recorded before paths were simplified and timed did, for each key it lacks
+#: (its simplification time: the default, which ``raw`` requires).
+_BENCH_BEFORE_SIMPLIFICATION = {
+    "raw": True,
+    "simplify_time": DEFAULT_SIMPLIFY_TIME,
+    "trajectory": False,
+}
+
+
 def key_of(record: dict[str, Any]) -> RunKey:
     return RunKey(str(record["scene"]), str(record["entry"]), int(record["trial"]))
+
+
+def upgrade_bench(bench: dict[str, Any]) -> dict[str, Any]:
+    """A recorded bench (``bench.json``'s ``bench``) in the current format: one recorded
+    before simplification existed (without ``raw``) says that it neither simplified nor
+    timed its paths."""
+    if "raw" in bench:
+        return bench
+    return {**_BENCH_BEFORE_SIMPLIFICATION, **bench}
+
+
+def upgrade_record(record: dict[str, Any]) -> dict[str, Any]:
+    """A run's record in the current format: one written before simplification existed
+    (without ``raw_cost``) had its ``final_cost`` from the planner, unsimplified and untimed."""
+    if "raw_cost" in record:
+        return record
+    return {
+        **record,
+        "raw_cost": record.get("final_cost"),
+        "simplified": False,
+        "trajectory_duration": None,
+    }
 
 
 class RunStore:
@@ -61,11 +97,14 @@ class RunStore:
                 f"--out {store.folder} already holds a bench ('{recorded.get('bench', {}).get('name')}'); "
                 "pass --resume to finish it, or choose another folder"
             )
-        if recorded.get("bench") != spec.model_dump(mode="json"):
+        wanted = spec.model_dump(mode="json")
+        had = upgrade_bench(recorded["bench"])
+        if had != wanted:
+            differ = sorted(k for k in {*had, *wanted} if had.get(k) != wanted.get(k))
             raise ConfigError(
                 f"--resume: {store.bench_path} records a different bench than the one given "
-                "(scenes, entries, trials, budget or seed differ); resume it with the same "
-                "bench, or choose another folder"
+                f"(it differs in {', '.join(differ)}); resume it with the same bench, or "
+                "choose another folder"
             )
         return store
 
@@ -79,7 +118,7 @@ class RunStore:
             raise ConfigError(
                 f"{self.bench_path} cannot be read as a bench record: {exc}"
             ) from None
-        if not isinstance(data, dict) or "bench" not in data:
+        if not isinstance(data, dict) or not isinstance(data.get("bench"), dict):
             raise ConfigError(f"{self.bench_path} is not a bench record of hsplan")
         return data
 
@@ -97,7 +136,7 @@ class RunStore:
                     key_of(record)
                 except (ValueError, KeyError, TypeError):
                     continue
-                records.append(record)
+                records.append(upgrade_record(record))
         return records
 
     def done(self) -> set[RunKey]:

@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+from typing import Annotated, Any, Literal
 
 import typer
 from rich.text import Text
 
+from hsplan.bench.spec import DEFAULT_SIMPLIFY_TIME, BenchSpec
 from hsplan.cli.base import Table, app
-
-if TYPE_CHECKING:
-    from hsplan.bench.spec import BenchSpec
 from hsplan.cli.output import bench_progress, console, interruptible, user_errors
 from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME, MAX_TRIALS, MAX_WORKERS
 
@@ -42,6 +40,22 @@ def bench(
     seed: Annotated[
         int | None, typer.Option(min=0, max=MAX_SEED, help="Base seed of the runs.")
     ] = None,
+    raw: Annotated[
+        bool, typer.Option("--raw", help="Keep the planners' paths unsimplified (as plan --raw).")
+    ] = False,
+    simplify_time: Annotated[
+        float | None,
+        typer.Option(
+            min=0.001,
+            max=MAX_TIME,
+            help="Simplification time of each path [s] (default: the bench file's, else "
+            f"{DEFAULT_SIMPLIFY_TIME:g}).",
+            show_default=False,
+        ),
+    ] = None,
+    no_trajectory: Annotated[
+        bool, typer.Option("--no-trajectory", help="Do not time the paths (no durations).")
+    ] = False,
     workers: Annotated[
         int | None,
         typer.Option(
@@ -65,11 +79,22 @@ def bench(
     ] = False,
 ) -> None:
     """Run every entry on every scene, trials times, into a folder that survives crashes;
-    then write the Table I report, plots and OMPL benchmark logs."""
+    each path is simplified and timed after planning, off its clock. Then write the Table I
+    report (the planners' own costs, the simplified ones beside), plots and OMPL logs."""
     from hsplan.bench.bench import run_bench, spec_from_options
 
     with user_errors():
-        spec = spec_from_options(source, planners, trials, time, seed, max_samples)
+        spec = spec_from_options(
+            source,
+            planners,
+            trials,
+            time,
+            seed,
+            max_samples,
+            raw=raw,
+            simplify_time=simplify_time,
+            trajectory=not no_trajectory,
+        )
         folder = out if out is not None else Path("results") / f"bench-{spec.name}"
         labels = [e.label for e in spec.entries]
         resume_hint = (
@@ -109,15 +134,30 @@ def report(
 
 def _show(folder: Path, spec: BenchSpec, records: list[dict[str, Any]], claims: bool) -> None:
     from hsplan.bench.claims import check_claims
-    from hsplan.bench.report import COLUMNS, rows, table_cells
+    from hsplan.bench.report import (
+        AFTER_COLUMNS,
+        COLUMNS,
+        after_cells,
+        after_note,
+        rows,
+        table_cells,
+    )
 
+    found = rows(spec, records)
     table = Table(title=f"{spec.name}: {len(records)} runs (best of each column per scene: *)")
     for column in COLUMNS:
         table.add_column(Text(column))  # literal: "[s]" is not rich markup
-    for cells in table_cells(rows(spec, records), mark="*"):
+    for cells in table_cells(found, mark="*"):
         table.add_row(*cells)
+    after = Table(title="after planning, off its clock (shortest trajectory per scene: *)")
+    for column in AFTER_COLUMNS:
+        after.add_column(Text(column))
+    for cells in after_cells(found, mark="*"):
+        after.add_row(*cells)
     out = console()
     out.print(table)
+    out.print(f"{after_note(spec)}.", markup=False)
+    out.print(after)
     if claims:
         for claim in check_claims(spec, records):
             verdict = {True: "held", False: "NOT held", None: "not tested"}[claim.held]
