@@ -48,6 +48,8 @@ def check_grid(shape: tuple[int, ...], what: str, hint: str) -> None:
             f"the {what} would have {dims} = {cells:.3g} cells, more than the limit of "
             f"{MAX_GRID_CELLS:.0e}; {hint}"
         )
+
+
 #: Highest sampling rate of a trajectory [Hz], and most samples in one: a longer motion is
 #: sampled at a lower rate (said in the result's message). 100,000 samples of a 10-dof robot
 #: are ~60 MB of result JSON.

@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hsplan.cli import app
-from hsplan.planning import Budget, PlanStatus, plan, planner_names
+from hsplan.planning import Budget, PlanStatus, SimplifyOptions, plan, planner_names
 from hsplan.planning.lazyprm import VERIFY_FACTOR
 from hsplan.planning.verify import first_invalid_segment
 from hsplan.problem import Problem, load_problem
@@ -33,7 +33,9 @@ def test_planner_path_properties(p1: Problem, planner: str) -> None:
     # OMPL's peers: to their first solution (FMT needs ~3,200 queries, RRT* ~300 per second).
     peer = planner.startswith("ompl:")
     budget = Budget(max_samples=20000, time=60, first=True) if peer else Budget(max_samples=3000)
-    result = plan(p1, planner, budget, seed=1)
+    # hsplan's simplifier on a round budget (deterministic); OMPL's takes a time.
+    simplify = SimplifyOptions(time=0.3) if peer else SimplifyOptions(time=None, rounds=30)
+    result = plan(p1, planner, budget, seed=1, simplify=simplify)
     assert result.status is PlanStatus.SUCCESS, f"{planner}: {result.status} {result.message}"
     assert result.path is not None
     path = np.asarray(result.path.waypoints)
@@ -46,8 +48,15 @@ def test_planner_path_properties(p1: Problem, planner: str) -> None:
     assert all(p1.in_bounds(q) for q in path), f"{planner}: path leaves the bounds"
     costs = [point.cost for point in result.cost_trace]
     assert costs == sorted(costs, reverse=True), f"{planner}: cost trace increases"
-    assert result.final_cost == pytest.approx(costs[-1])
+    assert result.raw_cost == pytest.approx(costs[-1])
     assert result.final_cost == pytest.approx(path_length(path, p1.weights, p1.wraps))
+    # Simplification never lengthens the path and never moves its ends; the raw path is kept.
+    assert result.raw_path is not None
+    raw = np.asarray(result.raw_path.waypoints)
+    assert result.raw_cost == pytest.approx(path_length(raw, p1.weights, p1.wraps))
+    assert result.final_cost <= result.raw_cost + 1e-9, f"{planner}: simplified path is longer"
+    assert np.array_equal(path[0], raw[0]) and np.array_equal(path[-1], raw[-1]), planner
+    assert first_invalid_segment(p1, raw, fine) is None, f"{planner}: raw path collides"
     if result.stages is None:
         assert result.initial_solution_time == pytest.approx(result.cost_trace[0].time)
     else:  # staged: the sum of the stages' times to their first paths (the --first wait)

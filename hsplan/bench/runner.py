@@ -120,7 +120,7 @@ def run_one(task: RunTask, started: Callable[[], None] | None = None) -> dict[st
     try:
         from hsplan.planning import Budget, PlanStatus, SimplifyOptions, plan
         from hsplan.problem import load_problem
-        from hsplan.trajectory import add_trajectory
+        from hsplan.trajectory.timed import add_trajectory
 
         cached = (task.scene_file, task.goal_seed)
         if cached not in _PROBLEMS:

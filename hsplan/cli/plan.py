@@ -29,10 +29,16 @@ from hsplan.errors import (
     StartInCollisionError,
 )
 from hsplan.io import check_distinct, check_output, write_atomic
-from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME
+from hsplan.limits import MAX_RATE, MAX_SAMPLES, MAX_SEED, MAX_TIME
 from hsplan.problem import load_problem
 
 DEFAULT_PLANNER = "coupled"
+#: Default sampling rate of trajectories [Hz] (as hsplan.trajectory.timed.DEFAULT_RATE, which this
+#: module does not import: loading toppra is left to the runs that time a path).
+DEFAULT_RATE = 100.0
+#: Simplification rounds with --max-samples and no --time (deterministic: no clock), about
+#: what 0.5 s allows on the bundled problems.
+DETERMINISTIC_ROUNDS = 25
 
 
 @app.command()
@@ -83,6 +89,30 @@ def plan(
         Path | None,
         typer.Option("--html", help="Also write a 3D replay page (as `hsplan replay`)."),
     ] = None,
+    simplify_time: Annotated[
+        float,
+        typer.Option(
+            min=0.001,
+            max=MAX_TIME,
+            help="Time for simplifying the path after planning [s] (with --max-samples and no "
+            f"--time: {DETERMINISTIC_ROUNDS} rounds instead, deterministic).",
+        ),
+    ] = 0.5,
+    raw: Annotated[
+        bool,
+        typer.Option("--raw", help="Keep the planner's own path: no simplification."),
+    ] = False,
+    smooth: Annotated[
+        bool, typer.Option("--smooth", help="Simplification also cuts corners (B-spline step).")
+    ] = False,
+    rate: Annotated[
+        float,
+        typer.Option(min=1.0, max=MAX_RATE, help="Sampling rate of the trajectory [Hz]."),
+    ] = DEFAULT_RATE,
+    no_trajectory: Annotated[
+        bool,
+        typer.Option("--no-trajectory", help="Do not time the path into a trajectory."),
+    ] = False,
     set_: Annotated[
         list[str] | None,
         typer.Option("--set", help="Planner parameter override KEY=VALUE (repeatable)."),
@@ -97,12 +127,14 @@ def plan(
     """Plan a path for a scene; write the path and statistics as JSON.
 
     Stops at the time limit or sample cap, or earlier with --first or --cost; the result
-    records why (`stopped_by`). Exit code 0: path found; 1: no path within the budget (or a
+    records why (`stopped_by`). The path is then simplified (`path`; the planner's own is
+    `raw_path`) and timed under the robot's limits into `trajectory` (`hsplan export` writes
+    it for a controller); both run after the planning clock. Exit code 0: path found; 1: no path within the budget (or a
     path the final re-check rejected); 2: bad input or a problem that cannot be planned (start
     invalid, goal unreachable); 130: interrupted by Ctrl-C or SIGTERM (the best path so far is
     written with status INTERRUPTED; nothing is written if there was none).
     """
-    from hsplan.planning import Budget, PlanResult, PlanStatus
+    from hsplan.planning import Budget, PlanResult, PlanStatus, SimplifyOptions
     from hsplan.planning import plan as run_plan
     from hsplan.planning.registry import parse_overrides, resolve_params
 
@@ -115,6 +147,16 @@ def plan(
             max_samples=max_samples,
             first=first,
             cost=cost,
+        )
+        deterministic = time is None and max_samples is not None
+        simplify = (
+            None
+            if raw
+            else SimplifyOptions(
+                time=None if deterministic else simplify_time,
+                rounds=DETERMINISTIC_ROUNDS if deterministic else SimplifyOptions().rounds,
+                smooth=smooth,
+            )
         )
         if out is not None:
             check_output(out, "--out")
@@ -170,7 +212,11 @@ def plan(
                 title, budget.time, budget.max_samples, enabled=not (quiet or as_json)
             )
             with live as observer:
-                result = run_plan(problem, planner, budget, seed, overrides, observer)
+                result = run_plan(problem, planner, budget, seed, overrides, observer, simplify)
+            if not no_trajectory and result.status is PlanStatus.SUCCESS:
+                from hsplan.trajectory.timed import add_trajectory
+
+                result = add_trajectory(problem, result, rate)
             if result.status is PlanStatus.INTERRUPTED and result.path is None:
                 error_console().print(
                     "interrupted: no path found yet; nothing written", markup=False
@@ -229,8 +275,24 @@ def _print_plan(result: Any, target: Path, plot: Path | None, html: Path | None)
         out.print(f"  {result.message}", markup=False)
     if result.initial_solution_time is not None:
         out.print(
-            f"  initial solution {result.initial_solution_time:.2f} s, final cost {result.final_cost:.3f} "
+            f"  initial solution {result.initial_solution_time:.2f} s, planner's final cost "
+            f"{result.raw_cost if result.raw_cost is not None else result.final_cost:.3f} "
             f"after {len(result.cost_trace)} improvements",
+            markup=False,
+        )
+    simplified = result.raw_path is not None and result.path is not None and c.time_simplify > 0
+    if simplified and result.raw_cost and result.final_cost is not None:
+        out.print(
+            f"  simplified in {c.time_simplify:.2f} s: cost {result.raw_cost:.3f} -> "
+            f"{result.final_cost:.3f} ({result.final_cost / result.raw_cost:.2f}x), "
+            f"{len(result.raw_path.waypoints)} -> {len(result.path.waypoints)} waypoints",
+            markup=False,
+        )
+    if result.trajectory is not None:
+        t = result.trajectory
+        out.print(
+            f"  trajectory: {t.duration:.2f} s, {len(t.time)} samples (timed in "
+            f"{c.time_trajectory:.2f} s)",
             markup=False,
         )
     for stage in result.stages or []:

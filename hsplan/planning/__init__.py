@@ -15,7 +15,6 @@ from hsplan.planning.verify import first_invalid_segment
 from hsplan.problem import Problem
 from hsplan.robot.ik import pose_error
 
-
 #: Seed stream of simplification (its generator is ``default_rng([seed, SIMPLIFY_STREAM])``).
 SIMPLIFY_STREAM = 0x5151
 

@@ -61,7 +61,6 @@ from hsplan.planning import edges
 from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.goals import goal_set
 from hsplan.planning.lazyprm import VERIFY_FACTOR, warm_up
-from hsplan.planning.simplify import SimplifyOptions, SimplifyOutcome
 from hsplan.planning.result import (
     Budget,
     CostPoint,
@@ -73,6 +72,7 @@ from hsplan.planning.result import (
     Progress,
     StopReason,
 )
+from hsplan.planning.simplify import SimplifyOptions, SimplifyOutcome
 from hsplan.problem import Problem
 from hsplan.robot.metric import distance, path_length, wrap_angle
 
@@ -285,7 +285,8 @@ class OMPLPlanner(Planner):
         rng: np.random.Generator,
     ) -> SimplifyOutcome:
         """OMPL's own ``PathSimplifier.simplify`` (reduce vertices, shortcuts, B-spline
-        smoothing, collapsing close vertices: what a user of OMPL gets) under the same time,
+        smoothing, collapsing close vertices: what a user of OMPL gets) under the same time
+        (held to it: ``atLeastOnce`` off),
         with motions checked as hsplan's simplifier checks them: the engine's edge check at
         the verification resolution. Its randomness is OMPL's generator, seeded at planning."""
         return _OMPLSimplification(problem, path, self.verification_resolution).run(options)
@@ -609,7 +610,9 @@ class _OMPLSimplification:
         geometric = og.PathGeometric(si, states)
         simplifier = og.PathSimplifier(si)
         if options.time is not None:
-            simplifier.simplify(geometric, options.time)
+            # atLeastOnce=False: OMPL's first pass would otherwise run to its end whatever the
+            # time (2-6 s for a 0.5 s budget on a PR2 path, through these Python callbacks).
+            simplifier.simplify(geometric, options.time, False)
         else:  # no time limit: until a pass changes nothing (its own bound)
             simplifier.simplifyMax(geometric)
         ys = np.array(

@@ -7,9 +7,10 @@ It repeats, until its time or round budget ends or a round finds nothing:
 
 1. *Vertex reduction*: waypoint ``i + 1`` is dropped where the straight edge ``i -> i + 2`` is
    free (OMPL's ``reduceVertices``), at alternating parities so that the edges tried in one
-   batch never overlap.
-2. *Shortcuts between any two points*: two arc-length positions ``s1 < s2`` drawn uniformly
-   along the path, not only at waypoints; the sub-path between them is replaced by the
+   batch never overlap; waypoints on a straight line are dropped too (checked all the same).
+2. *Shortcuts between any two points*: two arc-length positions ``s1 < s2`` drawn along the
+   path (not only at waypoints; the span log-uniform, so that short shortcuts, the ones still
+   free in a narrow passage, are tried as often as long ones); the sub-path between them is replaced by the
    straight edge when it is free (Geraerts and Overmars 2007; OMPL's ``shortcutPath``).
 3. *Partial shortcuts*: the same, but only one coordinate group (the base's x, y, theta, or
    the arm) moves straight from its value at ``s1`` to its value at ``s2``, while the others
@@ -41,15 +42,19 @@ from time import perf_counter
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from hsplan.limits import MAX_TIME
 from hsplan.planning import edges
 from hsplan.robot.metric import difference, distance, wrap_angle
-from hsplan.limits import MAX_TIME
 
 #: Candidates drawn per step and round: small, so that what one round applies is seen by the
 #: next one's draws, and large enough to keep the batched checker busy.
 BATCH = 6
+#: Shortest span of a shortcut, as a share of the path's length.
+SHORTEST_SPAN = 0.02
 #: A change that shortens the path by less than this [metric units] is not worth a check.
 MIN_GAIN = 1e-6
+#: Partial shortcuts per round (each checks PARTIAL_POINTS + 1 edges).
+PARTIAL_BATCH = 3
 #: Interior points a partial shortcut moves at least (the path is subdivided to that many).
 PARTIAL_POINTS = 8
 #: Rounds in a row that apply nothing before simplification ends early.
@@ -67,9 +72,7 @@ class SimplifyOptions(BaseModel):
         le=MAX_TIME,
         description="Wall-clock limit [s]; None: the round budget alone (deterministic).",
     )
-    rounds: int = Field(
-        default=200, ge=1, le=100_000, description="Most rounds of the four steps."
-    )
+    rounds: int = Field(default=200, ge=1, le=100_000, description="Most rounds of the four steps.")
     smooth: bool = Field(default=False, description="Also cut corners (Chaikin / B-spline).")
 
 
@@ -156,7 +159,7 @@ def simplify_path(
         done = 0
         for step in steps:
             now = perf_counter()
-            if len(path) < 2 or now + longest[step] >= deadline:
+            if len(path) < 2 or now + 1.25 * longest[step] >= deadline:
                 continue
             changes = step(path, space, rng)
             path, n = _apply(path, space, changes)
@@ -173,9 +176,7 @@ def _cumulative(path: np.ndarray, space: PathSpace) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(space.lengths(path))])
 
 
-def _reduce_vertices(
-    path: np.ndarray, space: PathSpace, rng: np.random.Generator
-) -> list[_Change]:
+def _reduce_vertices(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -> list[_Change]:
     if len(path) < 3:
         return []
     cum = _cumulative(path, space)
@@ -183,8 +184,9 @@ def _reduce_vertices(
     i = np.arange(first, len(path) - 2, 2)
     a, b = path[i], path[i + 2]
     gain = (cum[i + 2] - cum[i]) - np.atleast_1d(distance(a, b, space.weights, space.wraps))
-    keep = gain > MIN_GAIN
-    i, a, b, gain = i[keep], a[keep], b[keep], gain[keep]
+    # Waypoints on a straight line go too (gain ~0): they would only be corners to time.
+    keep = gain > -1e-12
+    i, a, b, gain = i[keep], a[keep], b[keep], np.maximum(gain[keep], 0.0)
     free = space.free_edges(a, b)
     return [
         _Change(cum[j], cum[j + 2], np.stack([path[j], path[j + 2]]), g)
@@ -193,11 +195,16 @@ def _reduce_vertices(
 
 
 def _draw_spans(
-    path: np.ndarray, cum: np.ndarray, rng: np.random.Generator
+    path: np.ndarray, cum: np.ndarray, rng: np.random.Generator, count: int = BATCH
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``BATCH`` pairs of arc lengths s1 < s2 drawn uniformly along the path; an end drawn
-    within a millimetre of a waypoint snaps to it (no near-duplicate waypoints)."""
-    s = np.sort(rng.random((BATCH, 2)) * cum[-1], axis=1)
+    """``count`` pairs of arc lengths s1 < s2 along the path: s1 uniform, the span
+    log-uniform between SHORTEST_SPAN of the path and all of it (long shortcuts pay most,
+    short ones are the ones still free in a narrow passage). An end drawn within a
+    millimetre of a waypoint snaps to it (no near-duplicate waypoints)."""
+    length = cum[-1]
+    span = length * np.exp(rng.uniform(np.log(SHORTEST_SPAN), 0.0, count))
+    first = rng.random(count) * np.maximum(length - span, 0.0)
+    s = np.column_stack([first, np.minimum(first + span, length)])
     near = np.abs(s[..., None] - cum).argmin(axis=-1)
     s = np.where(np.abs(cum[near] - s) < 1e-3, cum[near], s)
     return s[:, 0], s[:, 1]
@@ -214,39 +221,76 @@ def _end_points(
     return points, ~exact
 
 
+def _segment_of(cum: np.ndarray, s: float) -> int:
+    """The segment holding arc length ``s`` strictly inside it."""
+    return int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(cum) - 2))
+
+
+def _spliced(path: np.ndarray, cum: np.ndarray, change: _Change) -> np.ndarray:
+    """The new waypoints of ``change`` with the waypoints it joins on either side: where an
+    end splits an edge, the piece of that edge left over is an edge the path did not have
+    (its check states are other points of the line), so it is checked as a new one."""
+    before = [path[_segment_of(cum, change.s1)]] if change.s1 not in cum else []
+    after = [path[_segment_of(cum, change.s2) + 1]] if change.s2 not in cum else []
+    return np.concatenate(
+        [
+            np.reshape(before, (-1, path.shape[1])),
+            change.points,
+            np.reshape(after, (-1, path.shape[1])),
+        ]
+    )
+
+
+def _checked(
+    path: np.ndarray, space: PathSpace, changes: list[_Change], new_states: list[np.ndarray]
+) -> list[_Change]:
+    """The changes whose new states (``new_states[k]``, (m, dof)) are free and whose every
+    new edge passes the edge check: one batch of state checks, one of edge checks."""
+    if not changes:
+        return []
+    cum = _cumulative(path, space)
+    ok = np.ones(len(changes), dtype=bool)
+    sizes = [len(states) for states in new_states]
+    if sum(sizes):
+        free = space.are_free(np.concatenate([st for st in new_states if len(st)]))
+        np.logical_and.at(ok, np.repeat(np.arange(len(changes)), sizes), free)
+    chains = [_spliced(path, cum, c) for c in changes]
+    owner = np.concatenate([np.full(len(ch) - 1, k) for k, ch in enumerate(chains)])
+    a = np.concatenate([ch[:-1] for ch in chains])
+    b = np.concatenate([ch[1:] for ch in chains])
+    live = ok[owner]
+    edge_free = np.zeros(len(a), dtype=bool)
+    edge_free[live] = space.free_edges(a[live], b[live])
+    np.logical_and.at(ok, owner, edge_free)
+    return [c for c, good in zip(changes, ok.tolist(), strict=True) if good]
+
+
 def _shortcuts(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -> list[_Change]:
     cum = _cumulative(path, space)
     s1, s2 = _draw_spans(path, cum, rng)
     p1, new1 = _end_points(path, cum, s1, space)
     p2, new2 = _end_points(path, cum, s2, space)
     gain = (s2 - s1) - np.atleast_1d(distance(p1, p2, space.weights, space.wraps))
-    keep = gain > MIN_GAIN
-    free = np.zeros(BATCH, dtype=bool)
-    free[keep] = _points_free(space, p1[keep], new1[keep]) & _points_free(
-        space, p2[keep], new2[keep]
-    )
-    free[free] = space.free_edges(p1[free], p2[free])
-    return [
-        _Change(float(s1[k]), float(s2[k]), np.stack([p1[k], p2[k]]), float(gain[k]))
-        for k in np.flatnonzero(free)
-    ]
-
-
-def _points_free(space: PathSpace, points: np.ndarray, new: np.ndarray) -> np.ndarray:
-    """Free where the point is a waypoint already, or checks free."""
-    free = np.ones(len(points), dtype=bool)
-    if new.any():
-        free[new] = space.are_free(points[new])
-    return free
+    changes, states = [], []
+    for k in np.flatnonzero(gain > MIN_GAIN).tolist():
+        changes.append(
+            _Change(float(s1[k]), float(s2[k]), np.stack([p1[k], p2[k]]), float(gain[k]))
+        )
+        states.append(
+            np.stack([p for p, new in ((p1[k], new1[k]), (p2[k], new2[k])) if new])
+            if new1[k] or new2[k]
+            else np.zeros((0, path.shape[1]))
+        )
+    return _checked(path, space, changes, states)
 
 
 def _partial_shortcuts(
     path: np.ndarray, space: PathSpace, rng: np.random.Generator
 ) -> list[_Change]:
     cum = _cumulative(path, space)
-    s1, s2 = _draw_spans(path, cum, rng)
+    s1, s2 = _draw_spans(path, cum, rng, PARTIAL_BATCH)
     candidates: list[_Change] = []
-    for k in range(BATCH):
+    for k in range(PARTIAL_BATCH):
         if s2[k] - s1[k] < MIN_GAIN:
             continue
         group = space.groups[int(rng.integers(len(space.groups)))]
@@ -263,22 +307,8 @@ def _partial_shortcuts(
         gain = (s2[k] - s1[k]) - float(space.lengths(moved).sum())
         if gain > MIN_GAIN:
             candidates.append(_Change(float(s1[k]), float(s2[k]), moved, gain))
-    if not candidates:
-        return []
-    # One batch of state checks and one of edge checks for all candidates together.
-    owners = np.concatenate([np.full(len(c.points), k) for k, c in enumerate(candidates)])
-    stacked = np.concatenate([c.points for c in candidates])
-    free = space.are_free(stacked)
-    ok = np.ones(len(candidates), dtype=bool)
-    np.logical_and.at(ok, owners, free)
-    edge_owner = np.concatenate([np.full(len(c.points) - 1, k) for k, c in enumerate(candidates)])
-    a = np.concatenate([c.points[:-1] for c in candidates])
-    b = np.concatenate([c.points[1:] for c in candidates])
-    live = ok[edge_owner]
-    edge_free = np.zeros(len(a), dtype=bool)
-    edge_free[live] = space.free_edges(a[live], b[live])
-    np.logical_and.at(ok, edge_owner, edge_free)
-    return [c for c, good in zip(candidates, ok.tolist(), strict=True) if good]
+    # Every point is checked (the ends too where they are new: simpler, and few).
+    return _checked(path, space, candidates, [c.points for c in candidates])
 
 
 def _cut_corners(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -> list[_Change]:
@@ -287,35 +317,38 @@ def _cut_corners(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -
     cum = _cumulative(path, space)
     first = int(rng.integers(2))
     i = np.arange(1 + first, len(path) - 1, 2)  # corners; alternate ones never share an edge
-    before = 0.25 * (cum[i] - cum[i - 1])
-    after = 0.25 * (cum[i + 1] - cum[i])
-    s1, s2 = cum[i] - before, cum[i] + after
+    s1 = cum[i] - 0.25 * (cum[i] - cum[i - 1])
+    s2 = cum[i] + 0.25 * (cum[i + 1] - cum[i])
     p1, p2 = space.point(path, cum, s1), space.point(path, cum, s2)
     gain = (s2 - s1) - np.atleast_1d(distance(p1, p2, space.weights, space.wraps))
-    keep = gain > MIN_GAIN
-    free = np.zeros(len(i), dtype=bool)
-    if keep.any():
-        both = space.are_free(np.concatenate([p1[keep], p2[keep]])).reshape(2, -1).all(axis=0)
-        free[keep] = both
-    free[free] = space.free_edges(p1[free], p2[free])
-    return [
-        _Change(float(s1[k]), float(s2[k]), np.stack([p1[k], p2[k]]), float(gain[k]))
-        for k in np.flatnonzero(free)
+    keep = np.flatnonzero(gain > MIN_GAIN).tolist()
+    changes = [
+        _Change(float(s1[k]), float(s2[k]), np.stack([p1[k], p2[k]]), float(gain[k])) for k in keep
     ]
+    return _checked(path, space, changes, [c.points for c in changes])
 
 
 def _apply(path: np.ndarray, space: PathSpace, changes: list[_Change]) -> tuple[np.ndarray, int]:
-    """The path with the non-overlapping changes applied, largest gain first."""
-    chosen: list[_Change] = []
+    """The path with the changes applied, largest gain first, skipping any that overlaps one
+    already chosen. A change reaches as far as the waypoints it joins (:func:`_spliced`), so
+    two changes inside one edge never meet on an edge that neither checked."""
+    cum = _cumulative(path, space)
+
+    def reach(change: _Change) -> tuple[float, float]:
+        lo = change.s1 if change.s1 in cum else cum[_segment_of(cum, change.s1)]
+        hi = change.s2 if change.s2 in cum else cum[_segment_of(cum, change.s2) + 1]
+        return float(lo), float(hi)
+
+    chosen: list[tuple[float, float, _Change]] = []
     for change in sorted(changes, key=lambda c: -c.gain):
-        if all(change.s2 <= c.s1 or change.s1 >= c.s2 for c in chosen):
-            chosen.append(change)
+        lo, hi = reach(change)
+        if all(hi <= c_lo or lo >= c_hi for c_lo, c_hi, _ in chosen):
+            chosen.append((lo, hi, change))
     if not chosen:
         return path, 0
-    cum = _cumulative(path, space)
     pieces = []
     cursor = -np.inf  # waypoints with arc length above this are still to be copied
-    for change in sorted(chosen, key=lambda c: c.s1):
+    for _, _, change in sorted(chosen, key=lambda c: c[2].s1):
         pieces.append(path[(cum > cursor) & (cum < change.s1)])
         pieces.append(change.points)
         cursor = change.s2
@@ -324,9 +357,10 @@ def _apply(path: np.ndarray, space: PathSpace, changes: list[_Change]) -> tuple[
 
 
 def _without_repeats(path: np.ndarray, space: PathSpace) -> np.ndarray:
-    """Drop interior waypoints that repeat the one before (zero-length segments)."""
+    """Drop interior waypoints equal to the one before (zero-length segments): exactly equal,
+    so that the edge left is one that was checked."""
     if len(path) < 3:
         return path
-    step = space.lengths(path)
-    keep = np.concatenate([[True], step[:-1] > 1e-12, [True]])
+    same = np.all(path[1:] == path[:-1], axis=1)
+    keep = np.concatenate([[True], ~same[:-1], [True]])
     return path[keep]

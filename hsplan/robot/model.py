@@ -20,6 +20,7 @@ from hsplan.config.base import content_digest
 from hsplan.config.robot import ModelSource, RobotConfig
 from hsplan.errors import RobotModelError, UnknownNameError
 from hsplan.io import not_a_file
+from hsplan.robot.limits import applied_limits
 
 JointKind = Literal["revolute", "continuous", "prismatic"]
 
@@ -192,6 +193,8 @@ class RobotModel:
                 ) from None
         self._disable_extra_pairs(config.disable_collisions)
         self.weights = self._metric_weights()
+        #: Applied velocity and acceleration limits (dof,) of every entry (trajectories)
+        self.velocity_limits, self.acceleration_limits = applied_limits(self)
 
     def digest(self) -> str:
         """sha256 of the config's content and of its URDF and SRDF files (not of the meshes

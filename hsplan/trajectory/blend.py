@@ -23,6 +23,7 @@ collision-check on each blend.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from toppra.interpolator import AbstractGeometricPath
@@ -72,14 +73,16 @@ def blend_states(c: Corners, weights: np.ndarray, resolution: float) -> list[np.
     return out
 
 
-class BlendedPath(AbstractGeometricPath):  # type: ignore[misc]
+class BlendedPath(AbstractGeometricPath):
     """A stretch of the path between two stops, as toppra's geometric path: ``s`` in
     [0, length], position and its first and second derivatives in ``s``."""
 
     def __init__(self, c: Corners, first: int, last: int) -> None:
         """Waypoints ``first`` .. ``last`` of ``c`` (both stops, or the path's ends); the
         corners strictly between them are blended."""
-        starts, kinds, data = [], [], []
+        starts: list[float] = []
+        kinds: list[int] = []
+        data: list[tuple[Any, ...]] = []
         s = 0.0
         half_at = np.concatenate([[0.0], c.half, [0.0]])  # per waypoint; 0 at the ends
         for i in range(first, last):

@@ -2,7 +2,7 @@
 
 The path's edges joined by bounded-deviation blends (:mod:`hsplan.trajectory.blend`) are the
 geometry; TOPP-RA (Pham and Pham 2018, the ``toppra`` package) finds the fastest motion along
-it under per-entry velocity and acceleration limits (:mod:`hsplan.trajectory.limits`), from
+it under per-entry velocity and acceleration limits (:mod:`hsplan.robot.limits`), from
 rest to rest. Why these choices:
 
 - *toppra, not ruckig*: a planned path is a sequence of waypoints to be followed exactly;
@@ -24,8 +24,11 @@ Stretches between stops are timed separately (each from rest to rest) and joined
 
 from __future__ import annotations
 
+import itertools
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -50,11 +53,17 @@ class TrajectoryError(HsplanError):
     samples collide where the path does not)."""
 
 
+class SampleCollision(TrajectoryError):
+    """A sample of the motion collides although blends and edges passed their checks: the
+    path grazes an obstacle between its checked states (a contact thinner than the
+    verification resolution), which only denser states reveal."""
+
+
 @dataclass(frozen=True)
 class TimingSpace:
     """What timing needs of a problem: the checker, the metric and the limits."""
 
-    are_free: object  #: (n, dof) -> (n,) bool
+    are_free: Callable[[np.ndarray], np.ndarray]  #: (n, dof) -> (n,) bool
     weights: np.ndarray
     wraps: np.ndarray
     resolution: float  #: check step of blends [metric units]: the verification resolution
@@ -94,7 +103,7 @@ def time_path(
     c = _free_blends(corners(points, deviation), space)
     try:
         timed = _sampled(c, space, rate)
-    except TrajectoryError:
+    except SampleCollision:
         # Only blends can collide where the edges do not: time it again with stops alone.
         c = Corners(c.points, c.lengths, c.directions, np.zeros_like(c.half))
         timed = _sampled(c, space, rate)
@@ -135,7 +144,7 @@ def _free_blends(c: Corners, space: TimingSpace) -> Corners:
     return Corners(c.points, c.lengths, c.directions, half)
 
 
-def _stretch(c: Corners, first: int, last: int, space: TimingSpace) -> list[tuple]:
+def _stretch(c: Corners, first: int, last: int, space: TimingSpace) -> list[Any]:
     """TOPP-RA on waypoints first .. last; a stretch it cannot time is split at its corners."""
     import toppra
     import toppra.algorithm
@@ -168,7 +177,7 @@ def _stretch(c: Corners, first: int, last: int, space: TimingSpace) -> list[tupl
 
 def _sampled(c: Corners, space: TimingSpace, rate: float) -> Timed:
     stops = [0, *(np.flatnonzero(c.half <= 0) + 1).tolist(), len(c.points) - 1]
-    pieces = [p for a, b in zip(stops[:-1], stops[1:], strict=True) for p in _stretch(c, a, b, space)]
+    pieces = [p for a, b in itertools.pairwise(stops) for p in _stretch(c, a, b, space)]
     durations = np.array([float(p.duration) for p in pieces])
     ends = np.cumsum(durations)
     total = float(ends[-1])
@@ -190,13 +199,18 @@ def _sampled(c: Corners, space: TimingSpace, rate: float) -> Timed:
     positions = np.where(space.wraps, wrap_angle(positions), positions)
     free = np.asarray(space.are_free(positions))
     if not free.all():
-        raise TrajectoryError(
-            f"trajectory sample at {times[np.argmin(free)]:.3f} s collides"
-        )
+        raise TrajectoryError(f"trajectory sample at {times[np.argmin(free)]:.3f} s collides")
     blends = int((c.half > 0).sum())
     return Timed(
-        times, positions, velocities, accelerations, total * k, rate,
-        len(c.half) - blends, blends, k,
+        times,
+        positions,
+        velocities,
+        accelerations,
+        total * k,
+        rate,
+        len(c.half) - blends,
+        blends,
+        k,
     )
 
 

@@ -9,16 +9,21 @@ y, never exceeds the configured value whatever the direction of travel.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hsplan.errors import RobotModelError
-from hsplan.robot.model import RobotModel
+
+if TYPE_CHECKING:
+    from hsplan.robot.model import RobotModel
 
 
 def applied_limits(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     """Velocity [m/s, rad/s] and acceleration [m/s^2, rad/s^2] limits (dof,) each, in the
-    order of ``robot.joint_names`` (base x, y, theta, then the arm joints)."""
+    order of ``robot.joint_names`` (base x, y, theta, then the arm joints). Computed when the
+    robot loads (:attr:`RobotModel.velocity_limits`), so a config asking an arm joint for more
+    than its URDF allows is refused there, before any planning."""
     limits = robot.config.limits
     planar = 1.0 / math.sqrt(2.0)
     velocity = [limits.base_linear_velocity * planar] * 2 + [limits.base_angular_velocity]
