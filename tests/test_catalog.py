@@ -142,7 +142,7 @@ def test_cost_target_stops_once_reached(p1: Problem) -> None:
     goal = full.cost_trace[1].cost
     aimed = plan(p1, "harmonious", Budget(max_samples=6000, cost=goal), seed=3)
     assert aimed.stopped_by == "cost"
-    assert aimed.final_cost == pytest.approx(goal)
+    assert aimed.raw_cost == pytest.approx(goal)  # the planner's own cost (before simplifying)
     assert aimed.counters.samples == full.cost_trace[1].samples
     # A target below the optimum is never reached: the budget ends the run.
     unreachable = plan(p1, "coupled", Budget(max_samples=2000, cost=1e-6), seed=3)

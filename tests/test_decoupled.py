@@ -27,7 +27,7 @@ def _pieces(problem: Problem, path: np.ndarray) -> tuple[np.ndarray, np.ndarray,
 @pytest.mark.parametrize("name", ["p1_table", "p5_bad_posture"])
 def test_stages_hold_their_fixed_entries_exactly(name: str) -> None:
     problem = scene_problem(name)
-    result = plan(problem, "decoupled", Budget(max_samples=2000), seed=2)
+    result = plan(problem, "decoupled", Budget(max_samples=2000), seed=2, simplify=None)
     assert result.status is PlanStatus.SUCCESS, result.message
     assert result.path is not None and result.stages is not None
     path = np.asarray(result.path.waypoints)

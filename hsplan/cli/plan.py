@@ -36,9 +36,6 @@ DEFAULT_PLANNER = "coupled"
 #: Default sampling rate of trajectories [Hz] (as hsplan.trajectory.timed.DEFAULT_RATE, which this
 #: module does not import: loading toppra is left to the runs that time a path).
 DEFAULT_RATE = 100.0
-#: Simplification rounds with --max-samples and no --time (deterministic: no clock), about
-#: what 0.5 s allows on the bundled problems.
-DETERMINISTIC_ROUNDS = 25
 
 
 @app.command()
@@ -95,7 +92,7 @@ def plan(
             min=0.001,
             max=MAX_TIME,
             help="Time for simplifying the path after planning [s] (with --max-samples and no "
-            f"--time: {DETERMINISTIC_ROUNDS} rounds instead, deterministic).",
+            "--time: 25 rounds instead, deterministic).",
         ),
     ] = 0.5,
     raw: Annotated[
@@ -148,16 +145,7 @@ def plan(
             first=first,
             cost=cost,
         )
-        deterministic = time is None and max_samples is not None
-        simplify = (
-            None
-            if raw
-            else SimplifyOptions(
-                time=None if deterministic else simplify_time,
-                rounds=DETERMINISTIC_ROUNDS if deterministic else SimplifyOptions().rounds,
-                smooth=smooth,
-            )
-        )
+        simplify = None if raw else SimplifyOptions(time=simplify_time, smooth=smooth)
         if out is not None:
             check_output(out, "--out")
         if plot is not None:

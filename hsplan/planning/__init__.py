@@ -40,7 +40,9 @@ def plan(
     by the planner's simplifier (:meth:`~hsplan.planning.base.Planner.simplify`; ``simplify``
     None: not at all) and the result carries both: ``path`` / ``final_cost`` to execute,
     ``raw_path`` / ``raw_cost`` as planned. Simplification is off the planning clock
-    (``counters.time_simplify``); an interrupted run is not simplified.
+    (``counters.time_simplify``); an interrupted run is not simplified. A budget without a
+    time limit (a sample cap alone) makes planning deterministic, and simplification too: it
+    then runs on rounds alone (:meth:`SimplifyOptions.without_clock`).
     """
     instance = make_planner(planner, overrides)
     with stop_on_signals():  # one Ctrl-C stops every stage of the planner
@@ -63,7 +65,15 @@ def plan(
         result = result.model_copy(update={"verification_resolution": resolution})
     if result.path is not None:
         result = result.model_copy(update={"raw_path": result.path, "raw_cost": result.final_cost})
-    if result.status is PlanStatus.SUCCESS and result.path is not None and simplify is not None:
+    interrupted = result.stopped_by == "interrupt"
+    if (
+        result.status is PlanStatus.SUCCESS
+        and result.path is not None
+        and simplify
+        and not interrupted
+    ):
+        if budget.time is None:
+            simplify = simplify.without_clock()
         with stop_on_signals() as stop:
             result = _simplified(problem, instance, result, simplify, seed)
         if stop.requested:

@@ -72,10 +72,12 @@ from hsplan.planning.result import (
     Progress,
     StopReason,
 )
-from hsplan.planning.simplify import SimplifyOptions, SimplifyOutcome
+from hsplan.planning.simplify import DETERMINISTIC_ROUNDS, SimplifyOptions, SimplifyOutcome
 from hsplan.problem import Problem
 from hsplan.robot.metric import distance, path_length, wrap_angle
 
+#: Motion checks OMPL's simplifier may make per round of a simplification without a clock.
+MOTIONS_PER_ROUND = 20
 #: Seconds between progress reports to an observer.
 OBSERVE_EVERY = 0.1
 #: Largest change of a wrapping entry along one segment of a returned path [rad]; longer
@@ -613,8 +615,10 @@ class _OMPLSimplification:
             # atLeastOnce=False: OMPL's first pass would otherwise run to its end whatever the
             # time (2-6 s for a 0.5 s budget on a PR2 path, through these Python callbacks).
             simplifier.simplify(geometric, options.time, False)
-        else:  # no time limit: until a pass changes nothing (its own bound)
-            simplifier.simplifyMax(geometric)
+        else:  # no clock: a cap on motion checks instead, so that the same seed repeats
+            limit = (options.rounds or DETERMINISTIC_ROUNDS) * MOTIONS_PER_ROUND
+            done = ob.PlannerTerminationCondition(lambda: self.calls >= limit)
+            simplifier.simplify(geometric, done, False)
         ys = np.array(
             [
                 [geometric.getState(k)[i] for i in range(dof)]

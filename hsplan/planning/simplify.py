@@ -7,7 +7,8 @@ It repeats, until its time or round budget ends or a round finds nothing:
 
 1. *Vertex reduction*: waypoint ``i + 1`` is dropped where the straight edge ``i -> i + 2`` is
    free (OMPL's ``reduceVertices``), at alternating parities so that the edges tried in one
-   batch never overlap; waypoints on a straight line are dropped too (checked all the same).
+   batch never overlap; at the end, waypoints on a straight line are dropped too (checked all
+   the same: they would only be corners to time).
 2. *Shortcuts between any two points*: two arc-length positions ``s1 < s2`` drawn along the
    path (not only at waypoints; the span log-uniform, so that short shortcuts, the ones still
    free in a narrow passage, are tried as often as long ones); the sub-path between them is replaced by the
@@ -20,8 +21,9 @@ It repeats, until its time or round budget ends or a round finds nothing:
    replaced by the points a quarter of the way along its two edges (Chaikin's scheme, one
    step of a quadratic B-spline, as OMPL's ``smoothBSpline``), where the new edge is free.
 
-Each step draws a batch of candidates, checks them together and applies the ones that are
-free, shorten the path and do not overlap, largest gain first. A candidate is free when its
+Each step draws a batch of candidates and checks together the few most promising ones that
+fit together (largest gain per length of new edge, since a free edge costs its full check),
+then applies those found free. A candidate is free when its
 new waypoints are free and its new edges pass the engine's edge check
 (:func:`hsplan.planning.edges.check_edges`: bisection order, early exit, wrap-aware) at the
 *verification* resolution, a quarter of the planner's: that is the resolution of the final
@@ -46,19 +48,26 @@ from hsplan.limits import MAX_TIME
 from hsplan.planning import edges
 from hsplan.robot.metric import difference, distance, wrap_angle
 
-#: Candidates drawn per step and round: small, so that what one round applies is seen by the
-#: next one's draws, and large enough to keep the batched checker busy.
-BATCH = 6
+#: Candidates drawn per step and round, and the most of them checked (the most promising
+#: that fit together): few, so that what one round applies is seen by the next one's draws.
+BATCH = 8
+CHECKED = 1
 #: Shortest span of a shortcut, as a share of the path's length.
 SHORTEST_SPAN = 0.02
 #: A change that shortens the path by less than this [metric units] is not worth a check.
 MIN_GAIN = 1e-6
 #: Partial shortcuts per round (each checks PARTIAL_POINTS + 1 edges).
-PARTIAL_BATCH = 3
+PARTIAL_BATCH = 8
 #: Interior points a partial shortcut moves at least (the path is subdivided to that many).
-PARTIAL_POINTS = 8
+PARTIAL_POINTS = 4
 #: Rounds in a row that apply nothing before simplification ends early.
 PATIENCE = 12
+
+
+#: Rounds of a simplification without a clock (a planning budget without a time limit is
+#: deterministic, and so is its simplification): about what 0.5 s allows on the bundled
+#: problems.
+DETERMINISTIC_ROUNDS = 25
 
 
 class SimplifyOptions(BaseModel):
@@ -72,8 +81,19 @@ class SimplifyOptions(BaseModel):
         le=MAX_TIME,
         description="Wall-clock limit [s]; None: the round budget alone (deterministic).",
     )
-    rounds: int = Field(default=200, ge=1, le=100_000, description="Most rounds of the four steps.")
+    rounds: int | None = Field(
+        default=None,
+        ge=1,
+        le=100_000,
+        description="Most rounds of the steps; None: unbounded (with a time limit), or "
+        "DETERMINISTIC_ROUNDS without one.",
+    )
     smooth: bool = Field(default=False, description="Also cut corners (Chaikin / B-spline).")
+
+    def without_clock(self) -> SimplifyOptions:
+        """The same simplification bounded by rounds alone (the same result for the same
+        seed): what :func:`hsplan.planning.plan` runs for a budget without a time limit."""
+        return self.model_copy(update={"time": None, "rounds": self.rounds or DETERMINISTIC_ROUNDS})
 
 
 @dataclass(frozen=True)
@@ -124,6 +144,16 @@ def base_and_arm(dof: int) -> tuple[np.ndarray, ...]:
     return (np.arange(3), np.arange(3, dof))
 
 
+class _Parity:
+    """Stands in for a generator where a step only draws which parity to start at."""
+
+    def __init__(self, parity: int) -> None:
+        self.parity = parity
+
+    def integers(self, _high: int) -> int:
+        return self.parity
+
+
 @dataclass(frozen=True)
 class _Change:
     """Replace the path strictly between arc lengths ``s1`` and ``s2`` by ``points``."""
@@ -144,6 +174,7 @@ def simplify_path(
     docstring); ``path`` (k, dof) itself is valid at ``space.resolution``."""
     started = perf_counter()
     deadline = started + options.time if options.time is not None else np.inf
+    most = options.rounds or (DETERMINISTIC_ROUNDS if options.time is None else 10**9)
     path = _without_repeats(np.array(path, dtype=float), space)
     applied = 0
     idle = 0
@@ -154,7 +185,7 @@ def simplify_path(
     # A step is not started when the longest one of its kind so far would end past the
     # deadline: the time limit holds to about one short step.
     longest = dict.fromkeys(steps, 0.0)
-    while rounds < options.rounds and idle < PATIENCE and perf_counter() < deadline:
+    while rounds < most and idle < PATIENCE and perf_counter() < deadline:
         rounds += 1
         done = 0
         for step in steps:
@@ -167,6 +198,8 @@ def simplify_path(
             done += n
         applied += done
         idle = 0 if done else idle + 1
+    for parity in range(2):  # waypoints left on straight lines would only be corners to time
+        path, _ = _apply(path, space, _reduce_vertices(path, space, _Parity(parity), straight=True))
     path = _without_repeats(path, space)
     cost = float(space.lengths(path).sum()) if len(path) > 1 else 0.0
     return SimplifyOutcome(path, cost, rounds, applied, perf_counter() - started)
@@ -176,7 +209,15 @@ def _cumulative(path: np.ndarray, space: PathSpace) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(space.lengths(path))])
 
 
-def _reduce_vertices(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -> list[_Change]:
+def _reduce_vertices(
+    path: np.ndarray,
+    space: PathSpace,
+    rng: np.random.Generator | _Parity,
+    *,
+    straight: bool = False,
+) -> list[_Change]:
+    """Waypoints a straight edge can skip (``straight``: only those on a straight line, all
+    of them, checked all the same; else the most promising ones that shorten the path)."""
     if len(path) < 3:
         return []
     cum = _cumulative(path, space)
@@ -184,14 +225,18 @@ def _reduce_vertices(path: np.ndarray, space: PathSpace, rng: np.random.Generato
     i = np.arange(first, len(path) - 2, 2)
     a, b = path[i], path[i + 2]
     gain = (cum[i + 2] - cum[i]) - np.atleast_1d(distance(a, b, space.weights, space.wraps))
-    # Waypoints on a straight line go too (gain ~0): they would only be corners to time.
-    keep = gain > -1e-12
-    i, a, b, gain = i[keep], a[keep], b[keep], np.maximum(gain[keep], 0.0)
-    free = space.free_edges(a, b)
-    return [
-        _Change(cum[j], cum[j + 2], np.stack([path[j], path[j + 2]]), g)
-        for j, g in zip(i[free].tolist(), gain[free].tolist(), strict=True)
+    keep = (gain <= 1e-9) & (gain > -1e-12) if straight else gain > MIN_GAIN
+    changes = [
+        _Change(float(cum[j]), float(cum[j + 2]), np.stack([path[j], path[j + 2]]), max(g, 0.0))
+        for j, g in zip(i[keep].tolist(), gain[keep].tolist(), strict=True)
     ]
+    if straight:
+        free = space.free_edges(
+            np.array([c.points[0] for c in changes]).reshape(-1, path.shape[1]),
+            np.array([c.points[1] for c in changes]).reshape(-1, path.shape[1]),
+        )
+        return [c for c, ok in zip(changes, free.tolist(), strict=True) if ok]
+    return _checked(path, space, changes, [np.zeros((0, path.shape[1]))] * len(changes))
 
 
 def _draw_spans(
@@ -226,19 +271,19 @@ def _segment_of(cum: np.ndarray, s: float) -> int:
     return int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(cum) - 2))
 
 
-def _spliced(path: np.ndarray, cum: np.ndarray, change: _Change) -> np.ndarray:
-    """The new waypoints of ``change`` with the waypoints it joins on either side: where an
-    end splits an edge, the piece of that edge left over is an edge the path did not have
-    (its check states are other points of the line), so it is checked as a new one."""
-    before = [path[_segment_of(cum, change.s1)]] if change.s1 not in cum else []
-    after = [path[_segment_of(cum, change.s2) + 1]] if change.s2 not in cum else []
-    return np.concatenate(
-        [
-            np.reshape(before, (-1, path.shape[1])),
-            change.points,
-            np.reshape(after, (-1, path.shape[1])),
-        ]
-    )
+def _leftovers(path: np.ndarray, cum: np.ndarray, change: _Change) -> tuple[np.ndarray, np.ndarray]:
+    """The edges (a, b) (0-2 rows each) left of the path's edges that ``change``'s ends split:
+    a piece of a checked edge has other check states than the edge (points of the same line
+    spaced by the piece's own length), so it is checked as a new edge."""
+    a, b = [], []
+    if change.s1 not in cum:
+        a.append(path[_segment_of(cum, change.s1)])
+        b.append(change.points[0])
+    if change.s2 not in cum:
+        a.append(change.points[-1])
+        b.append(path[_segment_of(cum, change.s2) + 1])
+    dof = path.shape[1]
+    return np.reshape(a, (-1, dof)), np.reshape(b, (-1, dof))
 
 
 def _checked(
@@ -246,23 +291,42 @@ def _checked(
 ) -> list[_Change]:
     """The changes whose new states (``new_states[k]``, (m, dof)) are free and whose every
     new edge passes the edge check: one batch of state checks, one of edge checks."""
+    cum = _cumulative(path, space)
+    # Only the most promising changes that can all be applied together are checked: a free
+    # edge costs its full check (its length / resolution states), so the gain is weighed
+    # against the length to check, and a free change that overlaps a better one would be
+    # checked for nothing.
+    keep = _compatible(cum, changes, space)[:CHECKED]
+    changes = [changes[k] for k in keep]
+    new_states = [new_states[k] for k in keep]
     if not changes:
         return []
-    cum = _cumulative(path, space)
     ok = np.ones(len(changes), dtype=bool)
     sizes = [len(states) for states in new_states]
     if sum(sizes):
         free = space.are_free(np.concatenate([st for st in new_states if len(st)]))
         np.logical_and.at(ok, np.repeat(np.arange(len(changes)), sizes), free)
-    chains = [_spliced(path, cum, c) for c in changes]
-    owner = np.concatenate([np.full(len(ch) - 1, k) for k, ch in enumerate(chains)])
-    a = np.concatenate([ch[:-1] for ch in chains])
-    b = np.concatenate([ch[1:] for ch in chains])
-    live = ok[owner]
-    edge_free = np.zeros(len(a), dtype=bool)
-    edge_free[live] = space.free_edges(a[live], b[live])
-    np.logical_and.at(ok, owner, edge_free)
+    # The new edges first, then the leftover pieces of split edges for the changes still
+    # free (most candidates fail on their new edges: their pieces need no check).
+    _and_edges_free(space, ok, [(c.points[:-1], c.points[1:]) for c in changes])
+    _and_edges_free(space, ok, [_leftovers(path, cum, c) for c in changes])
     return [c for c, good in zip(changes, ok.tolist(), strict=True) if good]
+
+
+def _and_edges_free(
+    space: PathSpace, ok: np.ndarray, edges_of: list[tuple[np.ndarray, np.ndarray]]
+) -> None:
+    """``ok[k]`` cleared where an edge ``edges_of[k]`` (a (m, dof), b (m, dof)) is not free;
+    the edges of changes already not ok are not checked."""
+    owner = np.concatenate([np.full(len(a), k) for k, (a, _) in enumerate(edges_of)])
+    live = ok[owner]
+    if not live.any():
+        return
+    a = np.concatenate([a for a, _ in edges_of])[live]
+    b = np.concatenate([b for _, b in edges_of])[live]
+    free = np.ones(len(owner), dtype=bool)
+    free[live] = space.free_edges(a, b)
+    np.logical_and.at(ok, owner, free)
 
 
 def _shortcuts(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -> list[_Change]:
@@ -328,27 +392,42 @@ def _cut_corners(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -
     return _checked(path, space, changes, [c.points for c in changes])
 
 
-def _apply(path: np.ndarray, space: PathSpace, changes: list[_Change]) -> tuple[np.ndarray, int]:
-    """The path with the changes applied, largest gain first, skipping any that overlaps one
-    already chosen. A change reaches as far as the waypoints it joins (:func:`_spliced`), so
-    two changes inside one edge never meet on an edge that neither checked."""
-    cum = _cumulative(path, space)
+def _reach(cum: np.ndarray, change: _Change) -> tuple[float, float]:
+    """The arc lengths a change affects: as far as the waypoints it joins (:func:`_leftovers`)."""
+    lo = change.s1 if change.s1 in cum else cum[_segment_of(cum, change.s1)]
+    hi = change.s2 if change.s2 in cum else cum[_segment_of(cum, change.s2) + 1]
+    return float(lo), float(hi)
 
-    def reach(change: _Change) -> tuple[float, float]:
-        lo = change.s1 if change.s1 in cum else cum[_segment_of(cum, change.s1)]
-        hi = change.s2 if change.s2 in cum else cum[_segment_of(cum, change.s2) + 1]
-        return float(lo), float(hi)
 
-    chosen: list[tuple[float, float, _Change]] = []
-    for change in sorted(changes, key=lambda c: -c.gain):
-        lo, hi = reach(change)
+def _compatible(
+    cum: np.ndarray, changes: list[_Change], space: PathSpace | None = None
+) -> list[int]:
+    """Indices of changes that do not overlap, chosen greedily by gain (per metric length of
+    new edges to check, given ``space``), best first: two changes inside one edge never meet
+    on an edge that neither checked."""
+
+    def worth(k: int) -> float:
+        if space is None:
+            return changes[k].gain
+        return changes[k].gain / max(float(space.lengths(changes[k].points).sum()), 1e-9)
+
+    chosen: list[tuple[float, float, int]] = []
+    for k in sorted(range(len(changes)), key=lambda k: -worth(k)):
+        lo, hi = _reach(cum, changes[k])
         if all(hi <= c_lo or lo >= c_hi for c_lo, c_hi, _ in chosen):
-            chosen.append((lo, hi, change))
+            chosen.append((lo, hi, k))
+    return [k for _, _, k in chosen]
+
+
+def _apply(path: np.ndarray, space: PathSpace, changes: list[_Change]) -> tuple[np.ndarray, int]:
+    """The path with the (checked, non-overlapping) changes applied."""
+    cum = _cumulative(path, space)
+    chosen = [changes[k] for k in _compatible(cum, changes)]  # by gain: all were checked
     if not chosen:
         return path, 0
     pieces = []
     cursor = -np.inf  # waypoints with arc length above this are still to be copied
-    for _, _, change in sorted(chosen, key=lambda c: c[2].s1):
+    for change in sorted(chosen, key=lambda c: c.s1):
         pieces.append(path[(cum > cursor) & (cum < change.s1)])
         pieces.append(change.points)
         cursor = change.s2
