@@ -335,18 +335,7 @@ class _OMPLRun:
     # --- OMPL objects -----------------------------------------------------------------------
 
     def _build(self, ob: Any, og: Any) -> None:
-        dof = self.space.dof
-        state_space = ob.RealVectorStateSpace(dof)
-        bounds = ob.RealVectorBounds(dof)
-        for i in range(dof):
-            bounds.setLow(i, float(self.space.lower[i]))
-            bounds.setHigh(i, float(self.space.upper[i]))
-        state_space.setBounds(bounds)
-        si = ob.SpaceInformation(state_space)
-        si.setStateValidityChecker(self._is_valid)
-        self.motion = _motion_validator(ob)(si, self)
-        si.setMotionValidator(self.motion)
-        si.setup()
+        state_space, si, self.motion = _space_information(ob, self.space, self)
         pdef = ob.ProblemDefinition(si)
         pdef.addStartState(self._state(state_space, self.problem.start))
         if len(self.goals) == 1:
@@ -592,17 +581,7 @@ class _OMPLSimplification:
         ob, og, _ = _modules()
         started = perf_counter()
         dof = self.space.dof
-        state_space = ob.RealVectorStateSpace(dof)
-        bounds = ob.RealVectorBounds(dof)
-        for i in range(dof):
-            bounds.setLow(i, float(self.space.lower[i]))
-            bounds.setHigh(i, float(self.space.upper[i]))
-        state_space.setBounds(bounds)
-        si = ob.SpaceInformation(state_space)
-        si.setStateValidityChecker(self._is_valid)
-        motion = _motion_validator(ob)(si, self)
-        si.setMotionValidator(motion)
-        si.setup()
+        state_space, si, motion = _space_information(ob, self.space, self)
         states = []
         for q in self.space.scaled(self.unwrapped):
             state = state_space.allocState()
@@ -637,6 +616,26 @@ class _OMPLSimplification:
             path, cost = original, raw
         del motion, si  # OMPL holds raw pointers: release in order
         return SimplifyOutcome(path, cost, 1, self.calls, perf_counter() - started)
+
+
+def _space_information(
+    ob: Any, space: ScaledSpace, checks: _OMPLRun | _OMPLSimplification
+) -> tuple[Any, Any, Any]:
+    """OMPL's bounded real vector space over ``space``, its SpaceInformation with ``checks``'
+    state validity checker and motion validator, set up: (state space, si, motion validator),
+    all to be held as long as OMPL uses them (it keeps raw pointers)."""
+    state_space = ob.RealVectorStateSpace(space.dof)
+    bounds = ob.RealVectorBounds(space.dof)
+    for i in range(space.dof):
+        bounds.setLow(i, float(space.lower[i]))
+        bounds.setHigh(i, float(space.upper[i]))
+    state_space.setBounds(bounds)
+    si = ob.SpaceInformation(state_space)
+    si.setStateValidityChecker(checks._is_valid)
+    motion = _motion_validator(ob)(si, checks)
+    si.setMotionValidator(motion)
+    si.setup()
+    return state_space, si, motion
 
 
 @cache

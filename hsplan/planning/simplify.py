@@ -60,6 +60,9 @@ MIN_GAIN = 1e-6
 PARTIAL_BATCH = 8
 #: Interior points a partial shortcut moves at least (the path is subdivided to that many).
 PARTIAL_POINTS = 4
+#: A step is started only if this many times its longest run so far still ends before the
+#: deadline (its runs vary: the candidates' edges are of every length).
+MARGIN = 1.5
 #: Rounds in a row that apply nothing before simplification ends early.
 PATIENCE = 12
 
@@ -182,15 +185,15 @@ def simplify_path(
     steps = [_reduce_vertices, _shortcuts, _partial_shortcuts]
     if options.smooth:
         steps.append(_cut_corners)
-    # A step is not started when the longest one of its kind so far would end past the
-    # deadline: the time limit holds to about one short step.
+    # A step is not started when MARGIN times the longest one of its kind so far would end
+    # past the deadline: the time limit holds to about one short step.
     longest = dict.fromkeys(steps, 0.0)
     while rounds < most and idle < PATIENCE and perf_counter() < deadline:
         rounds += 1
         done = 0
         for step in steps:
             now = perf_counter()
-            if len(path) < 2 or now + 1.25 * longest[step] >= deadline:
+            if len(path) < 2 or now + MARGIN * longest[step] >= deadline:
                 continue
             changes = step(path, space, rng)
             path, n = _apply(path, space, changes)
@@ -199,7 +202,10 @@ def simplify_path(
         applied += done
         idle = 0 if done else idle + 1
     for parity in range(2):  # waypoints left on straight lines would only be corners to time
-        path, _ = _apply(path, space, _reduce_vertices(path, space, _Parity(parity), straight=True))
+        if perf_counter() + MARGIN * longest[_reduce_vertices] < deadline:
+            path, _ = _apply(
+                path, space, _reduce_vertices(path, space, _Parity(parity), straight=True)
+            )
     path = _without_repeats(path, space)
     cost = float(space.lengths(path).sum()) if len(path) > 1 else 0.0
     return SimplifyOutcome(path, cost, rounds, applied, perf_counter() - started)

@@ -38,7 +38,7 @@ from hsplan.config.loading import load_robot_config, load_scene
 from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, HsplanError
 from hsplan.io import check_distinct, is_file, not_a_file, write_atomic
-from hsplan.limits import MAX_FILE_BYTES, MAX_MAGNITUDE
+from hsplan.limits import MAX_MAGNITUDE, MAX_RESULT_BYTES
 from hsplan.planning.result import PlanResult
 from hsplan.robot.metric import difference, wrap_angle
 from hsplan.robot.model import RobotModel
@@ -558,8 +558,8 @@ def load_result(file: Path) -> PlanResult:
     if not is_file(file):
         raise ConfigError(f"result file {file} {not_a_file(file)}")
     try:
-        if file.stat().st_size > MAX_FILE_BYTES:
-            raise ConfigError(f"result file {file} is larger than {MAX_FILE_BYTES} bytes")
+        if file.stat().st_size > MAX_RESULT_BYTES:
+            raise ConfigError(f"result file {file} is larger than {MAX_RESULT_BYTES} bytes")
         data = file.read_bytes()
     except OSError as exc:
         raise ConfigError(f"result file {file} cannot be read ({exc.strerror or exc})") from None
