@@ -89,9 +89,21 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
         )
         fig.colorbar(image, ax=ax, shrink=0.7, label=f"roadmap vertices per {cell:g} m cell")
     _draw_room(ax, problem)
+    if result.raw_path is not None and result.raw_path != result.path:
+        raw = np.asarray(result.raw_path.waypoints)
+        ax.plot(raw[:, 0], raw[:, 1], "--", color="0.35", lw=1, label="planner's path (raw)")
     if result.path is not None:
         waypoints = np.asarray(result.path.waypoints)
-        ax.plot(waypoints[:, 0], waypoints[:, 1], "-", color="tab:blue", lw=2, label="base path")
+        ax.plot(
+            waypoints[:, 0],
+            waypoints[:, 1],
+            "-",
+            color="tab:blue",
+            lw=2,
+            label="base path (simplified)"
+            if result.raw_path not in (None, result.path)
+            else "base path",
+        )
         ax.quiver(
             waypoints[:, 0],
             waypoints[:, 1],
@@ -105,9 +117,12 @@ def plot_plan(problem: Problem, result: PlanResult, path: str | Path, *, cell: f
     handles.extend(ax.get_legend_handles_labels()[0])
     # Marker, colour, size in the plot and in the legend [pt] (a star looks smaller than a
     # disc of its size).
+    # The goal base is where the path ends (a multi-goal planner may end at another goal
+    # configuration than the problem's), else the problem's goal.
+    end = np.asarray(result.path.waypoints[-1]) if result.path is not None else problem.goal
     for marker, colour, size, legend_size, label, where in (
         ("o", "tab:green", 10, 7, "start", problem.start[:2]),
-        ("s", "tab:red", 9, 6.5, "goal base", problem.goal[:2]),
+        ("s", "tab:red", 9, 6.5, "goal base", end[:2]),
         ("*", "tab:orange", 14, 9, "target end effector", problem.goal_pose[:2, 3]),
     ):
         ax.plot(*where, marker, color=colour, ms=size)
