@@ -21,7 +21,7 @@ from hsplan.robot.metric import difference
 from hsplan.robot.model import RobotModel
 from hsplan.trajectory.blend import BlendedPath, corners
 from hsplan.trajectory.timed import add_trajectory
-from hsplan.trajectory.timing import TimingSpace, time_path
+from hsplan.trajectory.timing import SampleCollision, TimingSpace, time_path
 
 from .conftest import SCENES
 
@@ -157,6 +157,23 @@ def test_a_colliding_blend_becomes_a_stop() -> None:
     assert on_edges(out.positions).all()
 
 
+def test_a_sample_inside_a_sliver_between_check_states_is_refused() -> None:
+    """Timing takes the path's edges as checked, but checks every sample it reports: one
+    that collides (on a real path: a contact thinner than the edge check's spacing) is
+    refused, and said, instead of handed out."""
+    points = np.array([[0.0, 0.0], [1.0, 0.0]])
+    space = TimingSpace(
+        are_free=lambda qs: ~((np.atleast_2d(qs)[:, 0] > 0.4) & (np.atleast_2d(qs)[:, 0] < 0.6)),
+        weights=np.ones(2),
+        wraps=np.zeros(2, dtype=bool),
+        resolution=0.0025,
+        velocity=np.full(2, 0.5),
+        acceleration=np.full(2, 1.0),
+    )
+    with pytest.raises(SampleCollision, match="grazes an obstacle"):
+        time_path(points, space, rate=100.0)
+
+
 def test_a_velocity_above_the_urdfs_is_refused(pr2: RobotModel) -> None:
     data = pr2.config.model_dump()
     data["limits"]["arm_velocity"] = {"r_shoulder_pan_joint": 9.0}
@@ -245,3 +262,27 @@ def test_result_schema_has_the_trajectory() -> None:
     schema = json.loads(result.stdout)
     assert set(schema["$defs"]["Trajectory"]["properties"]) == KEYS
     assert {"raw_path", "raw_cost", "trajectory"} <= set(schema["properties"])
+
+
+def test_a_simplified_path_whose_samples_collide_gives_way_to_the_raw_one(
+    timed: PlanResult, p1: Problem, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Where the simplified path's samples touch an obstacle, the result hands out the
+    planner's own path, timed, and says why."""
+    from hsplan.trajectory import timed as module
+
+    assert timed.raw_path is not None and timed.raw_path != timed.path
+    real = module.time_path
+    simplified = timed.path.waypoints  # type: ignore[union-attr]
+
+    def grazing(path: np.ndarray, *args: object, **kwargs: object) -> object:
+        if np.array_equal(path, np.asarray(simplified)):
+            raise SampleCollision("the trajectory's sample at 1.000 s collides")
+        return real(path, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(module, "time_path", grazing)
+    out = add_trajectory(p1, timed.model_copy(update={"trajectory": None}))
+    assert out.path == timed.raw_path and out.final_cost == timed.raw_cost
+    assert out.trajectory is not None
+    assert np.array_equal(out.trajectory.positions[-1], timed.raw_path.waypoints[-1])
+    assert "the simplified path was dropped" in out.message

@@ -199,7 +199,10 @@ def _sampled(c: Corners, space: TimingSpace, rate: float) -> Timed:
     positions = np.where(space.wraps, wrap_angle(positions), positions)
     free = np.asarray(space.are_free(positions))
     if not free.all():
-        raise TrajectoryError(f"trajectory sample at {times[np.argmin(free)]:.3f} s collides")
+        raise SampleCollision(
+            f"the trajectory's sample at {times[np.argmin(free)]:.3f} s collides: the path "
+            "grazes an obstacle between its checked states"
+        )
     blends = int((c.half > 0).sum())
     return Timed(
         times,
