@@ -78,9 +78,10 @@ def test_rrtconnect_is_deterministic_per_seed() -> None:
         plan(problem, "ompl:RRTConnect", Budget(time=30, max_samples=20000), seed=s)
         for s in (5, 5, 6)
     ]
-    assert all(r.path is not None for r in runs)
-    assert runs[0].path.waypoints == runs[1].path.waypoints  # type: ignore[union-attr]
-    assert runs[0].path.waypoints != runs[2].path.waypoints  # type: ignore[union-attr]
+    assert all(r.raw_path is not None for r in runs)
+    # The planner's own path repeats (simplification after it runs on the clock here).
+    assert runs[0].raw_path.waypoints == runs[1].raw_path.waypoints  # type: ignore[union-attr]
+    assert runs[0].raw_path.waypoints != runs[2].raw_path.waypoints  # type: ignore[union-attr]
 
 
 def test_multi_goal_region_ends_at_one_of_its_goals() -> None:
