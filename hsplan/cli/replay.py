@@ -42,7 +42,7 @@ def replay(
 ) -> None:
     """Write a 3D replay of a result: robot meshes, obstacles, floor, target frame, and the
     path as an animation (play / pause / scrub under Open Controls, Animations) with the base
-    and end-effector traces. One HTML file, viewer inlined: it opens offline, no server runs.
+    and end-effector traces; a result with a trajectory plays it in real time. One HTML file, viewer inlined: it opens offline, no server runs.
 
     The scene is rebuilt from the file the result names (or --scene) and checked against the
     result's sha256 digests: a scene or robot changed since planning is refused (exit 2), as
