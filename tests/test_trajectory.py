@@ -157,6 +157,28 @@ def test_a_colliding_blend_becomes_a_stop() -> None:
     assert on_edges(out.positions).all()
 
 
+def test_a_repeated_waypoint_keeps_its_corner() -> None:
+    """A, B, B, C: the corner at B stays (one copy of B goes), no edge A -> C appears."""
+    points = np.array(
+        [[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]]
+    )
+
+    def on_edges(qs: np.ndarray) -> np.ndarray:
+        qs = np.atleast_2d(qs)
+        return (np.abs(qs[:, 1]) < 1e-9) | (np.abs(qs[:, 0] - 1.0) < 1e-9)
+
+    space = TimingSpace(
+        are_free=on_edges,
+        weights=np.ones(4),
+        wraps=np.zeros(4, dtype=bool),
+        resolution=0.0025,
+        velocity=np.full(4, 0.5),
+        acceleration=np.full(4, 1.0),
+    )
+    out = time_path(points, space, rate=200.0)
+    assert out.stops == 1 and on_edges(out.positions).all()
+
+
 def test_a_sample_inside_a_sliver_between_check_states_is_refused() -> None:
     """Timing takes the path's edges as checked, but checks every sample it reports: one
     that collides (on a real path: a contact thinner than the edge check's spacing) is
@@ -185,6 +207,7 @@ def test_a_velocity_above_the_urdfs_is_refused(pr2: RobotModel) -> None:
     "limits, field",
     [
         ({"base_linear_velocity": -1.0}, "base_linear_velocity"),
+        ({"base_linear_acceleration": 1e-300}, "base_linear_acceleration"),
         ({"arm_acceleration": float("nan")}, "arm_acceleration"),
         ({"arm_velocity_scale": 1.5}, "arm_velocity_scale"),
         ({"arm_accelerations": {"no_such_joint": 1.0}}, "no_such_joint"),

@@ -5,7 +5,7 @@ A robot is data: a second robot needs only a new YAML file in ``configs/robots/`
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
@@ -60,6 +60,11 @@ class RegionSpheres(Frozen):
     )
 
 
+#: A limit of motion: at least 1e-3 (a millimetre or a milliradian per second, or per second
+#: squared: anything slower is a typo, and TOPP-RA finds no timing under it).
+Limit = Annotated[float, Field(ge=1e-3, le=1e4)]
+
+
 class MotionLimits(Frozen):
     """Velocity and acceleration limits that time a path into a trajectory
     (:mod:`hsplan.trajectory`).
@@ -72,32 +77,32 @@ class MotionLimits(Frozen):
     joints (a velocity above the URDF's is refused when the robot loads).
     """
 
-    base_linear_velocity: PositiveFloat = Field(
+    base_linear_velocity: Limit = Field(
         default=0.5, description="Largest speed of the base in the plane [m/s]."
     )
-    base_linear_acceleration: PositiveFloat = Field(
+    base_linear_acceleration: Limit = Field(
         default=0.5, description="Largest acceleration of the base in the plane [m/s^2]."
     )
-    base_angular_velocity: PositiveFloat = Field(
+    base_angular_velocity: Limit = Field(
         default=1.0, description="Largest turning rate of the base [rad/s]."
     )
-    base_angular_acceleration: PositiveFloat = Field(
+    base_angular_acceleration: Limit = Field(
         default=1.0, description="Largest angular acceleration of the base [rad/s^2]."
     )
     arm_velocity_scale: float = Field(
         default=1.0,
-        gt=0.0,
+        ge=1e-3,
         le=1.0,
         description="Share of each arm joint's URDF velocity limit that is used, (0, 1].",
     )
-    arm_acceleration: PositiveFloat = Field(
+    arm_acceleration: Limit = Field(
         default=2.0, description="Largest acceleration of every arm joint [rad/s^2 or m/s^2]."
     )
-    arm_velocity: dict[str, PositiveFloat] = Field(
+    arm_velocity: dict[str, Limit] = Field(
         default_factory=dict,
         description="Velocity limit of single arm joints [rad/s or m/s], at most the URDF's.",
     )
-    arm_accelerations: dict[str, PositiveFloat] = Field(
+    arm_accelerations: dict[str, Limit] = Field(
         default_factory=dict,
         description="Acceleration limit of single arm joints [rad/s^2 or m/s^2].",
     )

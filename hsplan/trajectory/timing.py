@@ -113,15 +113,18 @@ def time_path(
 
 
 def _unwrapped(path: np.ndarray, wraps: np.ndarray) -> np.ndarray:
-    """Waypoints continuous across +-pi (each step the short way round), with interior
-    waypoints that repeat a neighbour dropped (the ends are kept)."""
+    """Waypoints continuous across +-pi (each step the short way round), with the second
+    copy of a repeated waypoint dropped (the ends are kept)."""
     steps = difference(path[:-1], path[1:], wraps)
     points = np.concatenate([path[:1], path[:1] + np.cumsum(steps, axis=0)])
     moves = np.linalg.norm(steps, axis=1) > 1e-12
-    keep = np.ones(len(points), dtype=bool)
-    keep[1:-1] = moves[:-1] & moves[1:]
     if not moves.any():
         return points[:1]
+    # One copy of each repeat stays (the first; the goal itself at the end), so that no
+    # corner is skipped by joining its neighbours with an edge nobody checked.
+    keep = np.ones(len(points), dtype=bool)
+    keep[1:-1] = moves[:-1]
+    keep[len(points) - 2] &= bool(moves[-1]) or len(points) == 2
     return points[keep]
 
 
@@ -140,7 +143,7 @@ def _free_blends(c: Corners, space: TimingSpace) -> Corners:
         bad = np.unique(owner[~free])
         if len(bad) == 0:
             return current
-        half[bad] = 0.0 if attempt == TIGHTENINGS - 1 else half[bad] / 2
+        half[bad] = 0.0 if attempt == TIGHTENINGS else half[bad] / 2
     return Corners(c.points, c.lengths, c.directions, half)
 
 
