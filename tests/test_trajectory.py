@@ -133,28 +133,35 @@ def test_blended_geometry_is_c1_with_the_stated_derivatives() -> None:
         assert np.linalg.norm(q - points[j], axis=1).min() <= 0.2 + 1e-4  # sampled
 
 
-def test_a_colliding_blend_becomes_a_stop() -> None:
-    """Where everything off the straight edges collides, the motion stops at the corner."""
-    points = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]])
+def _on_edges(qs: np.ndarray) -> np.ndarray:
+    """Free only on the edges (0, 0) -> (1, 0) -> (1, 1) of the corner tests."""
+    qs = np.atleast_2d(qs)
+    return (np.abs(qs[:, 1]) < 1e-9) | (np.abs(qs[:, 0] - 1.0) < 1e-9)
 
-    def on_edges(qs: np.ndarray) -> np.ndarray:
-        qs = np.atleast_2d(qs)
-        return (np.abs(qs[:, 1]) < 1e-9) | (np.abs(qs[:, 0] - 1.0) < 1e-9)
 
-    space = TimingSpace(
-        are_free=on_edges,
+def _corner_space() -> TimingSpace:
+    """A 4-dof space where everything off those edges collides."""
+    return TimingSpace(
+        are_free=_on_edges,
         weights=np.ones(4),
         wraps=np.zeros(4, dtype=bool),
         resolution=0.0025,
         velocity=np.full(4, 0.5),
         acceleration=np.full(4, 1.0),
     )
+
+
+def test_a_colliding_blend_becomes_a_stop() -> None:
+    """Where everything off the straight edges collides, the motion stops at the corner."""
+    points = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]])
+
+    space = _corner_space()
     out = time_path(points, space, rate=200.0)
     assert out.stops == 1 and out.blends == 0
     corner = np.argmin(np.linalg.norm(out.positions - points[1], axis=1))
     assert np.linalg.norm(out.positions[corner] - points[1]) < 1e-3
     assert np.abs(out.velocities[corner]).max() < 0.05  # at (almost) rest at the corner
-    assert on_edges(out.positions).all()
+    assert _on_edges(out.positions).all()
 
 
 def test_a_repeated_waypoint_keeps_its_corner() -> None:
@@ -163,20 +170,9 @@ def test_a_repeated_waypoint_keeps_its_corner() -> None:
         [[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]]
     )
 
-    def on_edges(qs: np.ndarray) -> np.ndarray:
-        qs = np.atleast_2d(qs)
-        return (np.abs(qs[:, 1]) < 1e-9) | (np.abs(qs[:, 0] - 1.0) < 1e-9)
-
-    space = TimingSpace(
-        are_free=on_edges,
-        weights=np.ones(4),
-        wraps=np.zeros(4, dtype=bool),
-        resolution=0.0025,
-        velocity=np.full(4, 0.5),
-        acceleration=np.full(4, 1.0),
-    )
+    space = _corner_space()
     out = time_path(points, space, rate=200.0)
-    assert out.stops == 1 and on_edges(out.positions).all()
+    assert out.stops == 1 and _on_edges(out.positions).all()
 
 
 def test_a_sample_inside_a_sliver_between_check_states_is_refused() -> None:

@@ -31,11 +31,9 @@ from hsplan.errors import (
 from hsplan.io import check_distinct, check_output, write_atomic
 from hsplan.limits import MAX_RATE, MAX_SAMPLES, MAX_SEED, MAX_TIME
 from hsplan.problem import load_problem
+from hsplan.trajectory import DEFAULT_RATE
 
 DEFAULT_PLANNER = "coupled"
-#: Default sampling rate of trajectories [Hz] (as hsplan.trajectory.timed.DEFAULT_RATE, which this
-#: module does not import: loading toppra is left to the runs that time a path).
-DEFAULT_RATE = 100.0
 
 
 @app.command()

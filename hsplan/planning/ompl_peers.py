@@ -595,7 +595,7 @@ class _OMPLSimplification:
             # time (2-6 s for a 0.5 s budget on a PR2 path, through these Python callbacks).
             simplifier.simplify(geometric, options.time, False)
         else:  # no clock: a cap on motion checks instead, so that the same seed repeats
-            limit = (options.rounds or DETERMINISTIC_ROUNDS) * MOTIONS_PER_ROUND
+            limit = (options.round_budget or DETERMINISTIC_ROUNDS) * MOTIONS_PER_ROUND
             done = ob.PlannerTerminationCondition(lambda: self.calls >= limit)
             simplifier.simplify(geometric, done, False)
         ys = np.array(
@@ -608,14 +608,13 @@ class _OMPLSimplification:
             self.problem.weights, self.problem.lower, self.problem.upper, self.problem.wraps
         )
         path = space.path(ys)
-        original = self.raw
-        path[0], path[-1] = original[0], original[-1]  # the ends exactly, not a scaled round trip
+        path[0], path[-1] = self.raw[0], self.raw[-1]  # the ends exactly, not a round trip
         cost = path_length(path, self.problem.weights, self.problem.wraps)
-        raw = path_length(original, self.problem.weights, self.problem.wraps)
+        raw = path_length(self.raw, self.problem.weights, self.problem.wraps)
         if cost > raw:  # never hand out a longer path (its smoothing may lengthen one)
-            path, cost = original, raw
+            path, cost = self.raw, raw
         del motion, si  # OMPL holds raw pointers: release in order
-        return SimplifyOutcome(path, cost, 1, self.calls, perf_counter() - started)
+        return SimplifyOutcome(path, cost, perf_counter() - started)
 
 
 def _space_information(

@@ -46,7 +46,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from hsplan.limits import MAX_TIME
 from hsplan.planning import edges
-from hsplan.robot.metric import difference, distance, wrap_angle
+from hsplan.robot.metric import along, difference, distance, wrap_angle
 
 #: Candidates drawn per step and round, and the most of them checked (the most promising
 #: that fit together): few, so that what one round applies is seen by the next one's draws.
@@ -96,7 +96,14 @@ class SimplifyOptions(BaseModel):
     def without_clock(self) -> SimplifyOptions:
         """The same simplification bounded by rounds alone (the same result for the same
         seed): what :func:`hsplan.planning.plan` runs for a budget without a time limit."""
-        return self.model_copy(update={"time": None, "rounds": self.rounds or DETERMINISTIC_ROUNDS})
+        return self.model_copy(update={"time": None})
+
+    @property
+    def round_budget(self) -> int | None:
+        """Most rounds: ``rounds``, or DETERMINISTIC_ROUNDS without a clock; None: unbounded."""
+        if self.rounds is not None:
+            return self.rounds
+        return DETERMINISTIC_ROUNDS if self.time is None else None
 
 
 @dataclass(frozen=True)
@@ -105,8 +112,6 @@ class SimplifyOutcome:
 
     path: np.ndarray  #: (k, dof), never longer than the input, same first and last waypoint
     cost: float  #: its Eq. 3 length
-    rounds: int
-    applied: int  #: changes applied
     time: float  #: [s]
 
 
@@ -125,12 +130,7 @@ class PathSpace:
 
     def point(self, path: np.ndarray, cum: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Points (n, dof) at arc lengths ``s`` (n,) along ``path`` with cumulative ``cum``."""
-        seg = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(path) - 2)
-        span = np.maximum(cum[seg + 1] - cum[seg], 1e-300)
-        t = np.clip((s - cum[seg]) / span, 0.0, 1.0)
-        delta = difference(path[seg], path[seg + 1], self.wraps)
-        points = path[seg] + t[:, None] * delta
-        return np.where(self.wraps, wrap_angle(points), points)
+        return along(path, cum, s, self.wraps)
 
     def free_edges(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(n,) True where the edges a[i] -> b[i] pass the engine's edge check."""
@@ -145,16 +145,6 @@ class PathSpace:
 def base_and_arm(dof: int) -> tuple[np.ndarray, ...]:
     """The coordinate groups of a mobile manipulator: the base (x, y, theta) and the arm."""
     return (np.arange(3), np.arange(3, dof))
-
-
-class _Parity:
-    """Stands in for a generator where a step only draws which parity to start at."""
-
-    def __init__(self, parity: int) -> None:
-        self.parity = parity
-
-    def integers(self, _high: int) -> int:
-        return self.parity
 
 
 @dataclass(frozen=True)
@@ -177,9 +167,8 @@ def simplify_path(
     docstring); ``path`` (k, dof) itself is valid at ``space.resolution``."""
     started = perf_counter()
     deadline = started + options.time if options.time is not None else np.inf
-    most = options.rounds or (DETERMINISTIC_ROUNDS if options.time is None else 10**9)
-    path = _without_repeats(np.array(path, dtype=float), space)
-    applied = 0
+    most = options.round_budget or 10**9
+    path = _without_repeats(np.array(path, dtype=float))
     idle = 0
     rounds = 0
     steps = [_reduce_vertices, _shortcuts, _partial_shortcuts]
@@ -199,50 +188,55 @@ def simplify_path(
             path, n = _apply(path, space, changes)
             longest[step] = max(longest[step], perf_counter() - now)
             done += n
-        applied += done
         idle = 0 if done else idle + 1
     for parity in range(2):  # waypoints left on straight lines would only be corners to time
         if perf_counter() + MARGIN * longest[_reduce_vertices] < deadline:
-            path, _ = _apply(
-                path, space, _reduce_vertices(path, space, _Parity(parity), straight=True)
-            )
-    path = _without_repeats(path, space)
+            path, _ = _apply(path, space, _drop_straight(path, space, parity))
+    path = _without_repeats(path)
     cost = float(space.lengths(path).sum()) if len(path) > 1 else 0.0
-    return SimplifyOutcome(path, cost, rounds, applied, perf_counter() - started)
+    return SimplifyOutcome(path, cost, perf_counter() - started)
 
 
 def _cumulative(path: np.ndarray, space: PathSpace) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(space.lengths(path))])
 
 
-def _reduce_vertices(
-    path: np.ndarray,
-    space: PathSpace,
-    rng: np.random.Generator | _Parity,
-    *,
-    straight: bool = False,
-) -> list[_Change]:
-    """Waypoints a straight edge can skip (``straight``: only those on a straight line, all
-    of them, checked all the same; else the most promising ones that shorten the path)."""
-    if len(path) < 3:
-        return []
+def _skips(path: np.ndarray, space: PathSpace, first: int) -> tuple[list[_Change], np.ndarray]:
+    """Every other waypoint from ``first + 1`` skipped by the edge ``i -> i + 2`` (edges that
+    never overlap), each with its gain (may be ~0: a waypoint on a straight line)."""
     cum = _cumulative(path, space)
-    first = int(rng.integers(2))
     i = np.arange(first, len(path) - 2, 2)
     a, b = path[i], path[i + 2]
     gain = (cum[i + 2] - cum[i]) - np.atleast_1d(distance(a, b, space.weights, space.wraps))
-    keep = (gain <= 1e-9) & (gain > -1e-12) if straight else gain > MIN_GAIN
     changes = [
         _Change(float(cum[j]), float(cum[j + 2]), np.stack([path[j], path[j + 2]]), max(g, 0.0))
-        for j, g in zip(i[keep].tolist(), gain[keep].tolist(), strict=True)
+        for j, g in zip(i.tolist(), gain.tolist(), strict=True)
     ]
-    if straight:
-        free = space.free_edges(
-            np.array([c.points[0] for c in changes]).reshape(-1, path.shape[1]),
-            np.array([c.points[1] for c in changes]).reshape(-1, path.shape[1]),
-        )
-        return [c for c, ok in zip(changes, free.tolist(), strict=True) if ok]
-    return _checked(path, space, changes, [np.zeros((0, path.shape[1]))] * len(changes))
+    return changes, gain
+
+
+def _reduce_vertices(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -> list[_Change]:
+    """The most promising waypoints a straight edge can skip, shortening the path."""
+    if len(path) < 3:
+        return []
+    changes, gain = _skips(path, space, int(rng.integers(2)))
+    shorter = [c for c, g in zip(changes, gain.tolist(), strict=True) if g > MIN_GAIN]
+    return _checked(path, space, shorter, [np.zeros((0, path.shape[1]))] * len(shorter))
+
+
+def _drop_straight(path: np.ndarray, space: PathSpace, first: int) -> list[_Change]:
+    """Every skippable waypoint of parity ``first + 1`` that lies on a straight line (checked
+    all the same: its skip is an edge the path did not have)."""
+    if len(path) < 3:
+        return []
+    changes, gain = _skips(path, space, first)
+    line = [c for c, g in zip(changes, gain.tolist(), strict=True) if -1e-12 < g <= 1e-9]
+    if not line:
+        return []
+    free = space.free_edges(
+        np.stack([c.points[0] for c in line]), np.stack([c.points[1] for c in line])
+    )
+    return [c for c, ok in zip(line, free.tolist(), strict=True) if ok]
 
 
 def _draw_spans(
@@ -441,7 +435,7 @@ def _apply(path: np.ndarray, space: PathSpace, changes: list[_Change]) -> tuple[
     return np.concatenate(pieces), len(chosen)
 
 
-def _without_repeats(path: np.ndarray, space: PathSpace) -> np.ndarray:
+def _without_repeats(path: np.ndarray) -> np.ndarray:
     """Drop interior waypoints equal to the one before (zero-length segments): exactly equal,
     so that the edge left is one that was checked."""
     if len(path) < 3:

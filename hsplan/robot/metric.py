@@ -41,6 +41,18 @@ def interpolate(
     return np.where(wraps, wrap_angle(points), points)
 
 
+def along(points: np.ndarray, knots: np.ndarray, at: np.ndarray, wraps: np.ndarray) -> np.ndarray:
+    """Points (n, dof) of the polyline ``points`` (k, dof) at parameters ``at`` (n,), where
+    ``knots`` (k,), non-decreasing, are the parameters of its vertices (arc length, time):
+    linear between the vertices, wrapping entries the short way round, clamped to the ends."""
+    seg = np.clip(np.searchsorted(knots, at, side="right") - 1, 0, len(points) - 2)
+    span = np.maximum(knots[seg + 1] - knots[seg], 1e-300)
+    t = np.clip((at - knots[seg]) / span, 0.0, 1.0)
+    delta = difference(points[seg], points[seg + 1], wraps)
+    out = points[seg] + t[:, None] * delta
+    return np.where(wraps, wrap_angle(out), out)
+
+
 def edge_points(
     a: np.ndarray, b: np.ndarray, resolution: float, weights: np.ndarray, wraps: np.ndarray
 ) -> np.ndarray:

@@ -9,3 +9,7 @@ bounded, collision-checked blends (:mod:`~hsplan.trajectory.blend`) with TOPP-RA
 controller (:mod:`~hsplan.trajectory.export`). The package imports nothing itself: TOPP-RA
 and the planner load only for the commands that time a path.
 """
+
+#: Default sampling rate of a trajectory [Hz] (here, so that the command line can show it
+#: without loading TOPP-RA).
+DEFAULT_RATE = 100.0

@@ -9,6 +9,7 @@ import numpy as np
 
 from hsplan.planning.result import PlanPath, PlanResult, Trajectory
 from hsplan.problem import Problem
+from hsplan.trajectory import DEFAULT_RATE
 from hsplan.trajectory.timing import (
     DEFAULT_DEVIATION,
     SampleCollision,
@@ -16,9 +17,6 @@ from hsplan.trajectory.timing import (
     TrajectoryError,
     time_path,
 )
-
-#: Default sampling rate of a trajectory [Hz].
-DEFAULT_RATE = 100.0
 
 
 def add_trajectory(

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import toppra.algorithm
+import toppra.constraint
 
 from hsplan.errors import HsplanError
 from hsplan.limits import MAX_TRAJECTORY_SAMPLES
@@ -149,10 +151,6 @@ def _free_blends(c: Corners, space: TimingSpace) -> Corners:
 
 def _stretch(c: Corners, first: int, last: int, space: TimingSpace) -> list[Any]:
     """TOPP-RA on waypoints first .. last; a stretch it cannot time is split at its corners."""
-    import toppra
-    import toppra.algorithm
-    import toppra.constraint
-
     geometry = BlendedPath(c, first, last)
     n = min(MAX_GRID, max(8, int(np.ceil(geometry.length / GRID_STEP))))
     grid = np.unique(np.concatenate([np.linspace(0, geometry.length, n + 1), geometry.breaks]))

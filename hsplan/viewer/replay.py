@@ -40,7 +40,7 @@ from hsplan.errors import ConfigError, HsplanError
 from hsplan.io import check_distinct, is_file, not_a_file, write_atomic
 from hsplan.limits import MAX_MAGNITUDE, MAX_RESULT_BYTES
 from hsplan.planning.result import PlanResult
-from hsplan.robot.metric import difference, wrap_angle
+from hsplan.robot.metric import along, difference, wrap_angle
 from hsplan.robot.model import RobotModel
 from hsplan.viewer.meshes import (
     DECIMATION_CELL,
@@ -190,12 +190,7 @@ def trajectory_states(
     played = total / scale
     frames = max(1, math.ceil(played * fps - END_SLACK))
     times = np.append(np.arange(frames) / fps, played)
-    clock = np.minimum(times * scale, total)
-    index = np.clip(np.searchsorted(time, clock, side="right") - 1, 0, len(time) - 2)
-    fraction = np.clip((clock - time[index]) / (time[index + 1] - time[index]), 0.0, 1.0)
-    deltas = difference(positions[index], positions[index + 1], robot.wraps)
-    states = positions[index] + fraction[:, None] * deltas
-    states = np.where(robot.wraps, wrap_angle(states), states)
+    states = along(positions, time, np.minimum(times * scale, total), robot.wraps)
     states[0], states[-1] = positions[0], positions[-1]
     return Motion(states, played, scale, times)
 
