@@ -305,3 +305,20 @@ def test_a_simplified_path_whose_samples_collide_gives_way_to_the_raw_one(
     assert out.trajectory is not None
     assert np.array_equal(out.trajectory.positions[-1], timed.raw_path.waypoints[-1])
     assert "the simplified path was dropped" in out.message
+
+
+def test_an_unsimplified_path_whose_samples_collide_has_no_trajectory(
+    timed: PlanResult, p1: Problem, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With no simplified path (--raw), there is nothing to drop: no trajectory, and why."""
+    from hsplan.trajectory import timed as module
+
+    def grazing(*args: object, **kwargs: object) -> object:
+        raise SampleCollision("the trajectory's sample at 1.000 s collides")
+
+    monkeypatch.setattr(module, "time_path", grazing)
+    raw = timed.model_copy(update={"path": timed.raw_path, "trajectory": None})
+    out = add_trajectory(p1, raw)
+    assert out.trajectory is None and out.path == timed.raw_path
+    assert out.message.endswith("no trajectory: the trajectory's sample at 1.000 s collides")
+    assert "dropped" not in out.message

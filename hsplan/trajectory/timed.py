@@ -50,15 +50,15 @@ def add_trajectory(
         # The motion along the simplified path's own edges touches an obstacle: that path is
         # not safe to hand out. The planner's path (a different one) is tried instead.
         timed = None
-        notes.append(f"the simplified path was dropped: {error}")
         if result.raw_path is not None and result.raw_path != result.path:
+            notes.append(f"the simplified path was dropped: {error}")
             update.update(path=result.raw_path, final_cost=result.raw_cost)
             try:
                 timed = time_path(np.asarray(result.raw_path.waypoints), space, rate, deviation)
             except TrajectoryError as again:
                 notes.append(f"no trajectory: {again}")
-        else:
-            notes.append("no trajectory")
+        else:  # not simplified (--raw): there is no other path
+            notes.append(f"no trajectory: {error}")
     except TrajectoryError as error:
         timed = None
         notes.append(f"no trajectory: {error}")
