@@ -68,3 +68,23 @@ class StartInCollisionError(ProblemError):
 
 class GoalUnreachableError(ProblemError):
     """No collision-free configuration reaching the target end-effector pose was found."""
+
+
+class FileErrors:
+    """Builds the errors of one file read on behalf of another (a map or point file named by
+    a scene): ``prefix: message``, with the scene file as the source."""
+
+    def __init__(self, prefix: str, source: Path | None) -> None:
+        self.prefix, self.source = prefix, source
+
+    def __call__(self, message: str) -> ConfigError:
+        return ConfigError(f"{self.prefix}: {message}", source=self.source)
+
+    def bare(self, message: str) -> ConfigError:
+        return ConfigError(f"{self.prefix} {message}", source=self.source)
+
+
+def one_line(exc: BaseException) -> str:
+    """A library's exception as one line of at most 200 characters."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 200 else text[:197] + "..."
