@@ -26,8 +26,8 @@ demo: $(STAMP)
 	@echo "==> demo done: result $(DEMO).json, trajectory $(DEMO).csv, picture $(DEMO).png, 3D replay $(DEMO).html (open it in a browser)"
 
 lint: $(STAMP)
-	$(BIN)/ruff check hsplan tests benchmarks
-	$(BIN)/ruff format --check hsplan tests benchmarks
+	$(BIN)/ruff check hsplan tests benchmarks scripts
+	$(BIN)/ruff format --check hsplan tests benchmarks scripts
 
 typecheck: $(STAMP)
 	$(BIN)/mypy

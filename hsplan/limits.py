@@ -29,7 +29,7 @@ MAX_YAML_NODES = 1_000_000
 #: Most obstacles in a scene (the bundled house has 54). Loading grows faster than linearly
 #: with them (1,000 small boxes: 3 s and 0.85 GB; 3,000: 28 s and 2.5 GB), so many more
 #: would exhaust a workstation.
-MAX_OBSTACLES = 2_000
+MAX_OBSTACLES = 100_000
 #: Most cells of any grid built over the workspace (regions, floor, GVG).
 MAX_GRID_CELLS = 50_000_000
 
@@ -57,3 +57,10 @@ MAX_RATE = 1_000.0
 MAX_TRAJECTORY_SAMPLES = 100_000
 #: Largest result JSON file read (`replay`, `export`) [bytes]: it may carry a trajectory.
 MAX_RESULT_BYTES = 128 * 2**20
+
+#: Most cells of an occupancy map image (5,000 x 5,000: a 250 m square building at 5 cm).
+MAX_MAP_CELLS = 25_000_000
+#: Most points of a point-cloud file, and largest map image, point-cloud or mesh file read
+#: [bytes] (10 million points of three doubles are 240 MB).
+MAX_POINTS = 10_000_000
+MAX_WORLD_FILE_BYTES = 1024 * 2**20

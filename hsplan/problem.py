@@ -21,7 +21,7 @@ from hsplan.robot.ik import pose_error, solve_ik
 from hsplan.robot.metric import wrap_angle
 from hsplan.robot.model import RobotModel
 from hsplan.world.collision import CollisionChecker
-from hsplan.world.shapes import build_shape
+from hsplan.world.shapes import build_shapes
 
 if TYPE_CHECKING:
     from hsplan.regions.inverse import InverseReachability
@@ -115,7 +115,7 @@ def build_problem(
     if robot is None:
         config, config_path = load_robot_config(scene.robot, relative_to=scene_dir, source=path)
         robot = RobotModel(config, config_path)
-    shapes = [build_shape(o, scene_dir, path) for o in scene.obstacles]
+    shapes = [s for o in scene.obstacles for s in build_shapes(o, scene_dir, path)]
     checker = CollisionChecker(robot, shapes)
     lower = np.concatenate([[scene.workspace.x[0], scene.workspace.y[0], -np.pi], robot.arm_lower])
     upper = np.concatenate([[scene.workspace.x[1], scene.workspace.y[1], np.pi], robot.arm_upper])

@@ -1,4 +1,5 @@
-"""Fuzzing the inputs (hypothesis): mutated scene and robot documents, damaged YAML text,
+"""Fuzzing the inputs (hypothesis): mutated scene and robot documents, scenes with an
+occupancy map and a point cloud (their fields, the map's YAML, swapped files), damaged YAML text,
 mutated and damaged result files (as `export` reads them) and command lines, run in-process
 through the CLI's own entry point.
 
@@ -18,6 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import given, settings
@@ -40,6 +42,7 @@ ROBOT_DOCS = round(440 * SCALE)
 TEXT_DOCS = round(220 * SCALE)
 COMMAND_LINES = round(120 * SCALE)
 RESULT_DOCS = round(200 * SCALE)
+WORLD_DOCS = round(120 * SCALE)
 #: Base scenes: small rooms (the house takes longer to load when a mutant stays valid).
 BASES = ["p1_table", "p3_shelf", "p5_bad_posture", "p6_narrow_passage"]
 ROBOT = ROOT / "configs" / "robots" / "pr2_right_arm.yaml"
@@ -231,6 +234,60 @@ def test_damaged_yaml_text(
     path.write_bytes(raw)
     TRIED["damaged texts"] += 1
     _check(runner.invoke(app, ["validate", str(path)]), str(path))
+
+
+@pytest.fixture(scope="module")
+def world(workdir: Path, scenes: list[dict[str, Any]]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Problem 1 with an occupancy map (a wall strip behind the table) and a point cloud (a
+    post) beside its obstacles, and the map's YAML document: the base of world mutants."""
+    image = np.full((20, 16), 254, dtype=np.uint8)
+    image[:, 14:] = 0
+    image[2:4, 2:4] = 205
+    rows = np.ascontiguousarray(image.T[::-1])
+    (workdir / "fuzz_map.pgm").write_bytes(b"P5\n20 16\n255\n" + rows.tobytes())
+    post = np.array([[x, y, z] for x in (-2.2, -2.15) for y in (1.6, 1.65) for z in (0.1, 0.5)])
+    np.save(workdir / "fuzz_post.npy", post)
+    map_doc = {"image": "fuzz_map.pgm", "resolution": 0.1, "origin": [-1.0, 1.0, 0.0],
+               "negate": 0, "occupied_thresh": 0.65, "free_thresh": 0.196, "mode": "trinary"}  # fmt: skip
+    scene = copy.deepcopy(scenes[0])
+    scene["obstacles"] += [
+        {"name": "floor", "type": "occupancy_map", "file": "fuzz_map.yaml", "height": 2.0,
+         "unknown": "occupied"},
+        {"name": "post", "type": "point_cloud", "file": "fuzz_post.npy", "resolution": 0.05},
+    ]  # fmt: skip
+    (workdir / "fuzz_map.yaml").write_text(_dump(map_doc))
+    path = workdir / "world.yaml"
+    path.write_text(_dump(scene))
+    valid = runner.invoke(app, ["validate", str(path)])
+    assert valid.exit_code == 0, valid.stderr
+    return scene, map_doc
+
+
+@settings(max_examples=WORLD_DOCS)
+@given(data=st.data())
+def test_mutated_world_documents(
+    data: st.DataObject, workdir: Path, world: tuple[dict[str, Any], dict[str, Any]]
+) -> None:
+    """A scene with a map and a point cloud: the scene mutated, or the map's YAML, or the
+    map's image and point file swapped for one another or for missing files."""
+    scene, map_doc = copy.deepcopy(world[0]), copy.deepcopy(world[1])
+    target = data.draw(st.sampled_from(["scene", "map", "files"]))
+    if target == "scene":
+        scene = data.draw(mutants([scene]))
+    elif target == "map":
+        map_doc = data.draw(mutants([map_doc]))
+    else:
+        files = ["fuzz_map.pgm", "fuzz_post.npy", "fuzz_map.yaml", "missing.png", "world.yaml"]
+        map_doc["image"] = data.draw(st.sampled_from(files))
+        scene["obstacles"][-1]["file"] = data.draw(st.sampled_from(files))
+    (workdir / "fuzz_map_mutant.yaml").write_text(_dump(map_doc), encoding="utf-8")
+    for obstacle in scene.get("obstacles", []) if isinstance(scene, dict) else []:
+        if isinstance(obstacle, dict) and obstacle.get("file") == "fuzz_map.yaml":
+            obstacle["file"] = "fuzz_map_mutant.yaml"
+    path = workdir / "world_mutant.yaml"
+    path.write_text(_dump(scene), encoding="utf-8")
+    TRIED["world documents"] += 1
+    _check(runner.invoke(app, ["validate", str(path)]), str(path), "fuzz_map", "fuzz_post")
 
 
 @pytest.fixture(scope="module")

@@ -308,7 +308,7 @@ def test_base_collision_cells_match_an_exhaustive_check(
     problems: dict[str, Problem],
     reach,  # type: ignore[no-untyped-def]
 ) -> None:
-    import pinocchio as pin
+    import coal
 
     from hsplan.regions.regions import base_free_cells
 
@@ -318,20 +318,22 @@ def test_base_collision_cells_match_an_exhaustive_check(
     rng = np.random.default_rng(2)
     cells = np.column_stack([rng.integers(0, n, 600) for n in (grid.nx, grid.ny, grid.nt)])
     free = base_free_cells(problem, grid, cells, reach.covers())
+    # Exhaustive: every body rigid with the base against every obstacle, by coal directly.
     gm, gd = checker.geom_model, checker.geom_data
-    base_pairs = [
-        k
-        for k, pair in enumerate(gm.collisionPairs)
-        if min(pair.first, pair.second) < checker.n_robot
-        and max(pair.first, pair.second) >= checker.n_robot
-        and gm.geometryObjects[min(pair.first, pair.second)].parentJoint <= 1
-    ]
+    rigid = [k for k, g in enumerate(gm.geometryObjects) if g.parentJoint <= 1]
+    request = coal.CollisionRequest()
     arm = np.clip(0.0, problem.robot.arm_lower, problem.robot.arm_upper)
     centers = grid.centers()[cells[:, 0], cells[:, 1], cells[:, 2]]
     expected = []
     for base in centers:
-        q = problem.robot.to_pin(np.concatenate([base, arm]))
-        pin.updateGeometryPlacements(problem.robot.pin_model, checker.data, gm, gd, q)
-        expected.append(not any(pin.computeCollision(gm, gd, p) for p in base_pairs))
+        checker.place(np.concatenate([base, arm]))
+        hit = False
+        for k in rigid:
+            for shape in checker.shapes:
+                pose = coal.Transform3s(shape.pose[:3, :3], shape.pose[:3, 3])
+                result = coal.CollisionResult()
+                body = gm.geometryObjects[k].geometry
+                hit = hit or coal.collide(body, gd.oMg[k], shape.geometry, pose, request, result)
+        expected.append(not hit)
     assert not all(expected) and any(expected)
     np.testing.assert_array_equal(free, expected)

@@ -271,14 +271,16 @@ def test_reach_grid_is_conservative(shapes: list[Shape]) -> None:
     rng = np.random.default_rng(5)
     xy = rng.uniform(-2.5, 2.5, (20000, 2))
     within = field.distances(np.column_stack([xy, np.full(len(xy), height)])) <= reach
-    listed = grid.lookup(xy)
+    listed = np.zeros(within.shape, dtype=bool)
+    rows, obstacles = grid.pairs(xy)
+    listed[rows, obstacles] = True
     assert not (within & ~listed).any()
     for (x, y), row, mask in zip(xy[:2000], within[:2000], listed[:2000], strict=True):
-        candidates = grid.candidates(float(x), float(y))
+        candidates = grid.candidates(float(x), float(y)).tolist()
         assert set(np.flatnonzero(row)) <= set(candidates)
-        assert candidates == tuple(np.flatnonzero(mask).tolist())  # both lookups agree
+        assert candidates == np.flatnonzero(mask).tolist()  # both lookups agree
     # Far from every obstacle, nothing is listed; the grid is not trivially "everything".
-    assert grid.candidates(50.0, 50.0) == ()
+    assert len(grid.candidates(50.0, 50.0)) == 0
     assert listed.mean() < 0.5
 
 

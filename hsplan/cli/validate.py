@@ -39,6 +39,7 @@ def problem_summary(problem: Problem, seconds: float) -> dict[str, Any]:
         "robot": problem.robot.name,
         "dof": problem.robot.dof,
         "obstacles": len(problem.scene.obstacles),
+        "shapes": len(problem.checker.shapes),
         "collision_pairs": problem.checker.pair_count,
         "start_valid": True,
         "start": problem.start.tolist(),
@@ -118,7 +119,8 @@ def _print_validation(records: list[dict[str, Any]]) -> None:
             r["scene"],
             r["robot"],
             str(r["dof"]),
-            str(r["obstacles"]),
+            str(r["obstacles"])
+            + (f" ({r['shapes']} shapes)" if r["shapes"] != r["obstacles"] else ""),
             "valid",
             goal,
             f"{r['seconds']:.2f}",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -53,22 +54,62 @@ class _Source:
 _TOO_DEEP = f"lists and mappings nested more than {MAX_YAML_DEPTH} deep"
 
 
-def _check_nesting(text: str, path: _Source) -> None:
-    """Refuse nesting deeper than MAX_YAML_DEPTH before the (recursive) composer sees it.
-    The event parser is iterative, so this pass cannot overflow the stack."""
-    depth = 0
+def _check_events(text: str, path: _Source) -> bool:
+    """Refuse nesting deeper than MAX_YAML_DEPTH before the (recursive) composer sees it, and
+    duplicate scalar keys in a mapping; return whether the text uses aliases (only then can
+    it expand past its own size, which :func:`_check_expansion` then checks). The event
+    parser is iterative, so this pass cannot overflow the stack, and it is one linear pass:
+    a scene of ten thousand obstacles is checked in a fraction of a second."""
+    # Per open collection: None for a sequence, else [expecting a key, keys seen].
+    frames: list[list[Any] | None] = []
+    aliases = False
+    nodes = 0
+
+    def key(event: Any) -> None:
+        """A node starts: if it is a mapping's key, check it."""
+        frame = frames[-1] if frames else None
+        if frame is None or not frame[0]:
+            return
+        if isinstance(event, yaml.ScalarEvent) and not (event.value == "<<" and event.implicit[0]):
+            if event.value in frame[1]:
+                raise ConfigError(
+                    f"key '{event.value}' appears twice in the same mapping",
+                    source=path.at(event.start_mark),
+                )
+            frame[1].add(event.value)
+
+    def done() -> None:
+        """A node ended: its mapping (if any) now expects the other of key and value."""
+        if frames and frames[-1] is not None:
+            frames[-1][0] = not frames[-1][0]
+
     try:
         for event in yaml.parse(text, Loader=_LOADER):
-            if isinstance(event, yaml.CollectionStartEvent):
-                depth += 1
-                if depth > MAX_YAML_DEPTH:
+            if isinstance(event, yaml.NodeEvent):
+                nodes += 1
+                if nodes > MAX_YAML_NODES:
+                    raise ConfigError(
+                        f"more than {MAX_YAML_NODES:,} values", source=path.at(event.start_mark)
+                    )
+            if isinstance(event, yaml.ScalarEvent):
+                key(event)
+                done()
+            elif isinstance(event, yaml.CollectionStartEvent):
+                key(event)
+                frames.append([True, set()] if isinstance(event, yaml.MappingStartEvent) else None)
+                if len(frames) > MAX_YAML_DEPTH:
                     raise ConfigError(_TOO_DEEP, source=path.at(event.start_mark))
             elif isinstance(event, yaml.CollectionEndEvent):
-                depth -= 1
+                frames.pop()
+                done()
+            elif isinstance(event, yaml.AliasEvent):
+                aliases = True
+                done()
     except yaml.MarkedYAMLError as exc:
         if "nesting depth" in str(exc.problem):  # libyaml's own (higher) limit
             raise ConfigError(_TOO_DEEP, source=path.at(exc.problem_mark)) from None
         raise
+    return aliases
 
 
 def _children(node: yaml.Node) -> list[yaml.Node]:
@@ -142,7 +183,32 @@ def _decode(raw: bytes, path: Path) -> str:
         ) from None
 
 
-def _read_yaml(path: Path) -> tuple[Any, dict[tuple[Any, ...], int]]:
+class _Lines(Mapping[tuple[Any, ...], int]):
+    """The (key path -> line) index of a parsed file, built on first use: only an error
+    message needs it, and a scene of ten thousand obstacles has a hundred thousand keys."""
+
+    def __init__(self, node: yaml.Node | None) -> None:
+        self._node = node
+        self._index: dict[tuple[Any, ...], int] | None = None
+
+    def _built(self) -> dict[tuple[Any, ...], int]:
+        if self._index is None:
+            self._index = {}
+            if self._node is not None:
+                _line_index(self._node, (), self._index)
+        return self._index
+
+    def __getitem__(self, key: tuple[Any, ...]) -> int:
+        return self._built()[key]
+
+    def __iter__(self) -> Iterator[tuple[Any, ...]]:
+        return iter(self._built())
+
+    def __len__(self) -> int:
+        return len(self._built())
+
+
+def _read_yaml(path: Path) -> tuple[Any, Mapping[tuple[Any, ...], int]]:
     """Parse a YAML file into plain data and a (key path -> line) index, within the limits of
     :mod:`hsplan.limits`: at most MAX_FILE_BYTES, UTF-8, nested at most MAX_YAML_DEPTH deep,
     expanding to at most MAX_YAML_NODES values, no recursive aliases, no duplicate keys."""
@@ -163,10 +229,7 @@ def _read_yaml(path: Path) -> tuple[Any, dict[tuple[Any, ...], int]]:
         )
     text = _decode(raw, path)
     data, node = parse_yaml(text, path)
-    lines: dict[tuple[Any, ...], int] = {}
-    if node is not None:
-        _line_index(node, (), lines)
-    return data, lines
+    return data, _Lines(node)
 
 
 def _construct(loader: Any, node: yaml.Node, source: str | Path) -> Any:
@@ -191,11 +254,11 @@ def parse_yaml(
     ``source`` (with the line, if ``lines``)."""
     where = _Source(source, lines)
     try:
-        _check_nesting(text, where)
+        aliases = _check_events(text, where)
         loader = _LOADER(text)
         try:
             node = loader.get_single_node()
-            if node is not None:
+            if node is not None and aliases:
                 _check_expansion(node, where)
             data = _construct(loader, node, source) if node is not None else None
         finally:
@@ -216,14 +279,14 @@ def parse_yaml(
     return data, node
 
 
-_TAGS = {"box", "cylinder", "sphere", "mesh", "str"}
+_TAGS = {"box", "cylinder", "sphere", "mesh", "occupancy_map", "point_cloud", "str"}
 #: What the models are called in messages.
 _KINDS = {"Scene": "scene", "RobotConfig": "robot config", "BenchSpec": "bench"}
 #: Most problems listed in one message (the rest are counted).
 MAX_LISTED = 10
 
 
-def _format_validation(exc: ValidationError, lines: dict[tuple[Any, ...], int]) -> str:
+def _format_validation(exc: ValidationError, lines: Mapping[tuple[Any, ...], int]) -> str:
     parts = []
     for err in exc.errors():
         # Drop the union tags pydantic inserts (e.g. 'box', 'list[float]') to get the
@@ -246,7 +309,7 @@ def _format_validation(exc: ValidationError, lines: dict[tuple[Any, ...], int]) 
         elif err["type"] == "union_tag_invalid":
             message = (
                 f"unknown obstacle type {err['input'].get('type')!r}; "
-                "valid choices: box, cylinder, mesh, sphere"
+                "valid choices: box, cylinder, mesh, occupancy_map, point_cloud, sphere"
                 if isinstance(err["input"], dict)
                 else message
             )

@@ -21,7 +21,7 @@ from hsplan.config.base import (
     Vec3,
     content_digest,
 )
-from hsplan.limits import MAX_OBSTACLES
+from hsplan.limits import MAX_MAGNITUDE, MAX_OBSTACLES
 
 
 class _Placed(Frozen):
@@ -84,8 +84,72 @@ class MeshObstacle(_Placed):
         return scene_dir / path if not path.is_absolute() and scene_dir is not None else path
 
 
+class OccupancyMapObstacle(Frozen):
+    """An occupancy grid map as ROS ``map_server`` writes it (a YAML file naming a PGM or PNG
+    image): its occupied cells are solid from the floor to ``height``."""
+
+    type: Literal["occupancy_map"]
+    name: str = Field(description="Unique obstacle name, used in collision reports.")
+    file: str = Field(
+        description="The map's YAML file (map_server format); a relative path is relative to "
+        "the scene file, and the image it names is relative to the YAML file."
+    )
+    height: PositiveFloat = Field(
+        default=2.0, description="Height [m] of the occupied cells, solid from the floor up."
+    )
+    unknown: Literal["occupied", "free"] = Field(
+        default="occupied", description="What the map's unknown cells count as."
+    )
+
+    def resolve(self, scene_dir: Path | None) -> Path:
+        """The map YAML: ``file``, relative to the scene's folder unless absolute."""
+        return _relative(self.file, scene_dir)
+
+    def files(self, scene_dir: Path | None) -> list[Path]:
+        """The map YAML and, if it names one, its image (for the scene's digest)."""
+        path = self.resolve(scene_dir)
+        try:
+            import yaml
+
+            image = yaml.safe_load(path.read_text(encoding="utf-8")).get("image")
+        except Exception:  # unreadable: the map reader reports it when the scene is built
+            return [path]
+        return [path] + ([_relative(image, path.parent)] if isinstance(image, str) else [])
+
+
+class PointCloudObstacle(Frozen):
+    """A point cloud (PLY, PCD or NumPy .npy of N x 3 points [m] in the world frame), checked
+    as an octree of occupied voxels."""
+
+    type: Literal["point_cloud"]
+    name: str = Field(description="Unique obstacle name, used in collision reports.")
+    file: str = Field(description="Point file; a relative path is relative to the scene file.")
+    resolution: Annotated[float, Field(ge=0.005, le=1.0)] = Field(
+        description="Voxel edge [m]: every voxel holding a point is solid."
+    )
+    floor_cut: Annotated[float, Field(ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)] | None = Field(
+        default=None,
+        description="If given, points at or below this height [m] are dropped (a scan's floor).",
+    )
+
+    def resolve(self, scene_dir: Path | None) -> Path:
+        """The point file: ``file``, relative to the scene's folder unless absolute."""
+        return _relative(self.file, scene_dir)
+
+
+def _relative(file: str, folder: Path | None) -> Path:
+    path = Path(file)
+    return folder / path if not path.is_absolute() and folder is not None else path
+
+
 Obstacle = Annotated[
-    BoxObstacle | CylinderObstacle | SphereObstacle | MeshObstacle, Field(discriminator="type")
+    BoxObstacle
+    | CylinderObstacle
+    | SphereObstacle
+    | MeshObstacle
+    | OccupancyMapObstacle
+    | PointCloudObstacle,
+    Field(discriminator="type"),
 ]
 
 
@@ -159,8 +223,13 @@ class Scene(Frozen):
         return self
 
     def digest(self, path: Path | None) -> str:
-        """sha256 of the scene's content and of its mesh files (``path``: the scene file, to
-        which mesh names are relative): what a result records as ``scene_sha256``."""
+        """sha256 of the scene's content and of the files it names (meshes, maps and their
+        images, point clouds; ``path``: the scene file, to which their names are relative): what a result records as ``scene_sha256``."""
         scene_dir = path.parent if path is not None else None
-        meshes = [o.resolve(scene_dir) for o in self.obstacles if isinstance(o, MeshObstacle)]
-        return content_digest(self, meshes)
+        files: list[Path] = []
+        for o in self.obstacles:
+            if isinstance(o, (MeshObstacle, PointCloudObstacle)):
+                files.append(o.resolve(scene_dir))
+            elif isinstance(o, OccupancyMapObstacle):
+                files += o.files(scene_dir)
+        return content_digest(self, files)

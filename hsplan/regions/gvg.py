@@ -138,13 +138,30 @@ def occupancy_grid(
         "use a coarser region_floor_resolution or a smaller workspace",
     )
     grid = FloorGrid(np.zeros((nx, ny), dtype=bool), float(x_lo), float(y_lo), float(resolution))
+    # Boxes aligned with the world axes (walls, a map's cells) are rectangles on the floor:
+    # marked all at once, as the voxels of an octree are; the others one by one.
+    aligned = [s for s in shapes if s.kind == "box" and s.voxels is None and _axis_aligned(s)]
+    if aligned:
+        lower = np.array([s.pose[:3, 3] + s.center - s.half for s in aligned])
+        upper = np.array([s.pose[:3, 3] + s.center + s.half for s in aligned])
+        inside = (lower[:, 2] <= z_hi) & (upper[:, 2] >= z_lo)
+        _mark_boxes(grid, lower[inside, :2], upper[inside, :2])
     for shape in shapes:
-        _rasterise(grid, shape, float(z_lo), float(z_hi))
+        if not (shape.kind == "box" and shape.voxels is None and _axis_aligned(shape)):
+            _rasterise(grid, shape, float(z_lo), float(z_hi))
     return grid
+
+
+def _axis_aligned(shape: Shape) -> bool:
+    return bool(np.array_equal(np.asarray(shape.pose)[:3, :3], np.eye(3)))
 
 
 def _rasterise(grid: FloorGrid, shape: Shape, z_lo: float, z_hi: float) -> None:
     """Mark in ``grid.occupied`` (in place) the cells under ``shape``'s slab section."""
+    if shape.voxels is not None:  # an octree: its voxels, not its whole bounding box
+        inside = (shape.voxels[:, 0, 2] <= z_hi) & (shape.voxels[:, 1, 2] >= z_lo)
+        _mark_boxes(grid, shape.voxels[inside, 0, :2], shape.voxels[inside, 1, :2])
+        return
     rotation = np.asarray(shape.pose, dtype=float)[:3, :3]
     origin = rotation @ np.asarray(shape.center, dtype=float) + np.asarray(shape.pose)[:3, 3]
     half = np.asarray(shape.half, dtype=float)
@@ -295,6 +312,30 @@ def _mark_polygon(grid: FloorGrid, hull: np.ndarray) -> None:
     grid.occupied[si, sj] |= inside
 
 
+def _mark_boxes(grid: FloorGrid, lower: np.ndarray, upper: np.ndarray) -> None:
+    """Mark the cells whose (slightly shrunk) square meets one of the axis-aligned rectangles
+    [lower[k], upper[k]] (K, 2) [m]: the voxels of an octree, all at once."""
+    if not len(lower):
+        return
+    nx, ny = grid.occupied.shape
+    origin = np.array([grid.x0, grid.y0])
+    first = np.ceil((lower - origin) / grid.resolution - 1.0 + _TOUCH).astype(np.int64)
+    last = np.floor((upper - origin) / grid.resolution - _TOUCH).astype(np.int64)
+    first = np.maximum(first, 0)
+    last = np.minimum(last, (nx - 1, ny - 1))
+    keep = np.all(last >= first, axis=1)
+    first, last = first[keep], last[keep] + 1
+    if not len(first):
+        return
+    # Rectangles of any size at once: +1 / -1 at their corners, summed along both axes.
+    corners = np.zeros((nx + 1, ny + 1), dtype=np.int32)
+    np.add.at(corners, (first[:, 0], first[:, 1]), 1)
+    np.add.at(corners, (first[:, 0], last[:, 1]), -1)
+    np.add.at(corners, (last[:, 0], first[:, 1]), -1)
+    np.add.at(corners, (last[:, 0], last[:, 1]), 1)
+    grid.occupied[corners.cumsum(axis=0).cumsum(axis=1)[:nx, :ny] > 0] = True
+
+
 # --------------------------------------------------------------------------------------------
 # Generalized Voronoi graph
 
@@ -435,8 +476,12 @@ def _graph(cells: np.ndarray, shape: tuple[int, int]) -> tuple[np.ndarray, list[
             column = np.where((index[ci + di, cj] >= 0) | (index[ci, cj + dj] >= 0), -1, column)
         columns.append(column)
     neighbours_arr = np.stack(columns, axis=1).reshape(m, len(_RING))
-    neighbours = [[int(n) for n in row if n >= 0] for row in neighbours_arr.tolist()]
-    degree = np.array([len(n) for n in neighbours], dtype=np.int64)
+    degree = (neighbours_arr >= 0).sum(axis=1)
+    # Each row's neighbours in ring order: the valid entries first (a stable sort of the
+    # validity flags), cut to the row's degree.
+    order = np.argsort(neighbours_arr < 0, axis=1, kind="stable")
+    packed = np.take_along_axis(neighbours_arr, order, axis=1).tolist()
+    neighbours = [row[:d] for row, d in zip(packed, degree.tolist(), strict=True)]
     is_vertex = degree != 2
     vertices = np.flatnonzero(is_vertex)
     used: set[tuple[int, int]] = set()

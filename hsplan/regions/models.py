@@ -62,10 +62,17 @@ class SphereModel:
         starts = np.searchsorted(self.group, np.arange(len(self.coarse_radii)))
         ends = np.searchsorted(self.group, np.arange(len(self.coarse_radii)), side="right")
         reach = float((np.hypot(self.centers[:, 0], self.centers[:, 1]) + self.radii).max())
+        cells = _ObstacleCells(field.origin, field.half, field.rho, reach)
         return _collides(
             base,
             float(shrink),
             reach,
+            cells.x0,
+            cells.y0,
+            cells.cell,
+            *cells.shape,
+            cells.starts,
+            cells.items,
             np.ascontiguousarray(self.coarse_centers, dtype=float),
             np.ascontiguousarray(self.coarse_radii, dtype=float),
             starts,
@@ -77,6 +84,32 @@ class SphereModel:
             np.ascontiguousarray(field.half, dtype=float),
             np.ascontiguousarray(field.rho, dtype=float),
         )
+
+
+class _ObstacleCells:
+    """Per floor cell (edge ``reach`` [m]), the obstacles whose bounding circle grown by
+    ``reach`` meets it, as compressed rows: the kernel's candidates for a base pose in that
+    cell, so that a pose costs the obstacles near it, not all of them."""
+
+    def __init__(self, origin: np.ndarray, half: np.ndarray, rho: np.ndarray, reach: float):
+        gap = np.sqrt((half**2).sum(axis=1)) + rho + reach
+        cell = max(reach, 0.25)
+        lower = (origin[:, :2] - gap[:, None]).min(axis=0)
+        first = np.floor((origin[:, :2] - gap[:, None] - lower) / cell).astype(np.int64)
+        last = np.floor((origin[:, :2] + gap[:, None] - lower) / cell).astype(np.int64)
+        nx, ny = (last.max(axis=0) + 1).tolist()
+        width = last - first + 1
+        counts = width[:, 0] * width[:, 1]
+        obstacle = np.repeat(np.arange(len(origin)), counts)
+        offset = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+        ix = first[obstacle, 0] + offset // width[obstacle, 1]
+        iy = first[obstacle, 1] + offset % width[obstacle, 1]
+        flat = ix * ny + iy
+        order = np.lexsort((obstacle, flat))
+        self.starts = np.searchsorted(flat[order], np.arange(nx * ny + 1)).astype(np.int64)
+        self.items = obstacle[order].astype(np.int64)
+        self.x0, self.y0, self.cell = float(lower[0]), float(lower[1]), float(cell)
+        self.shape = (nx, ny)
 
 
 @njit(cache=True)
@@ -110,6 +143,13 @@ def _collides(
     base: np.ndarray,
     shrink: float,
     reach: float,
+    x0: float,
+    y0: float,
+    cell: float,
+    nx: int,
+    ny: int,
+    cell_starts: np.ndarray,
+    cell_items: np.ndarray,
     coarse_centers: np.ndarray,
     coarse_radii: np.ndarray,
     starts: np.ndarray,
@@ -121,10 +161,12 @@ def _collides(
     half: np.ndarray,
     rho: np.ndarray,
 ) -> np.ndarray:
-    """Per pose: obstacles whose bounding circle the model's horizontal reach meets, then
-    coarse spheres against each, then the fine spheres of a touching coarse one; stops at
-    the first fine contact. The same tests as ``ShapeField`` (a sphere of radius r touches
-    an obstacle when its distance to the box is at most r + rho)."""
+    """Per pose: obstacles whose bounding circle the model's horizontal reach meets (among
+    the candidates of the pose's cell: ``cell_starts`` / ``cell_items`` over ``nx`` x ``ny``
+    cells of edge ``cell`` from (x0, y0)), then coarse spheres against each, then the fine
+    spheres of a touching coarse one; stops at the first fine contact. The same tests as
+    ``ShapeField`` (a sphere of radius r touches an obstacle when its distance to the box is
+    at most r + rho)."""
     n, m = len(base), len(origin)
     out = np.zeros(n, dtype=np.bool_)
     bound = np.empty(m)
@@ -133,7 +175,13 @@ def _collides(
     for p in range(n):
         x, y = base[p, 0], base[p, 1]
         c, s = np.cos(base[p, 2]), np.sin(base[p, 2])
-        for o in range(m):
+        i = int(np.floor((x - x0) / cell))
+        j = int(np.floor((y - y0) / cell))
+        if not (0 <= i < nx and 0 <= j < ny):
+            continue
+        row = i * ny + j
+        for k in range(cell_starts[row], cell_starts[row + 1]):
+            o = cell_items[k]
             if out[p]:
                 break
             gap = reach + bound[o]
@@ -230,6 +278,13 @@ def warm_up() -> None:
         one,
         0.0,
         1.0,
+        -1.0,
+        -1.0,
+        2.0,
+        1,
+        1,
+        np.array([0, 1], np.int64),
+        np.zeros(1, np.int64),
         one,
         none,
         np.zeros(1, np.int64),

@@ -16,7 +16,6 @@ from time import perf_counter
 from typing import Annotated
 
 import numpy as np
-import pinocchio as pin
 from pydantic import BaseModel, ConfigDict, Field
 
 from hsplan.errors import ConfigError
@@ -124,36 +123,29 @@ def base_free_cells(
     :func:`~hsplan.regions.models.sphere_models`.
     """
     checker = problem.checker
-    gm, gd = checker.geom_model, checker.geom_data
-    model, data = problem.robot.pin_model, checker.data
-    parents = [g.parentJoint for g in gm.geometryObjects]
-    n_robot = checker.n_robot
-    # Per obstacle, the pairs of the bodies rigid with the base; per cell, only the obstacles
-    # within the robot's reach of it.
-    by_obstacle: list[list[int]] = [[] for _ in checker.shapes]
-    for k in range(n_robot):
-        if parents[k] > 1:
-            continue
-        for o in range(len(checker.shapes)):
-            index = gm.findCollisionPair(pin.CollisionPair(k, n_robot + o))
-            if index < len(gm.collisionPairs):
-                by_obstacle[o].append(index)
+    parents = [g.parentJoint for g in checker.geom_model.geometryObjects]
+    rigid = [k for k in range(checker.n_robot) if parents[k] <= 1]
     centers = grid.centers()[cells[:, 0], cells[:, 1], cells[:, 2]]
     free = np.ones(len(cells), dtype=bool)
     if not len(cells) or not checker.shapes:
         return free
-    near = checker.obstacles_near(centers)
-    near[~base_cover(checker, covers).collides(checker, centers)] = False
+    # Per cell, only the obstacles within the robot's reach of it, and only at the cells
+    # where the cover of the bodies rigid with the base touches something.
+    touching = base_cover(checker, covers).collides(checker, centers)
+    pose, obstacle = checker.obstacles_near(centers)
+    keep = touching[pose]
+    pose, obstacle = pose[keep], obstacle[keep]
     q = np.concatenate(
         [np.zeros(3), np.clip(0.0, problem.robot.arm_lower, problem.robot.arm_upper)]
     )
-    for n, base in enumerate(centers):
-        pairs = [p for o in np.flatnonzero(near[n]) for p in by_obstacle[o]]
-        if not pairs:
-            continue
-        q[:3] = base
-        pin.updateGeometryPlacements(model, data, gm, gd, problem.robot.to_pin(q))
-        free[n] = not any(pin.computeCollision(gm, gd, p) for p in pairs)
+    bounds = np.flatnonzero(np.diff(pose)) + 1
+    for rows in np.split(np.arange(len(pose)), bounds) if len(pose) else ():
+        n = int(pose[rows[0]])
+        q[:3] = centers[n]
+        checker.place(q)
+        free[n] = not any(
+            checker.body_hits_obstacle(k, o) for o in obstacle[rows].tolist() for k in rigid
+        )
     return free
 
 

@@ -106,3 +106,47 @@ def merged_boxes(
         np.repeat(colors, 20, axis=0),
         triangles.reshape(-1, 3),
     )
+
+
+def voxel_mesh(voxels: np.ndarray) -> TriangleMesh:
+    """The outer faces of equal-size voxels (V, 2, 3) of (lower, upper) corners [m] as
+    triangles: a face shared by two voxels is left out, so a scanned wall is drawn by its
+    surface."""
+    voxels = np.asarray(voxels, dtype=np.float64).reshape(-1, 2, 3)
+    if not len(voxels):
+        return TriangleMesh(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
+    edge = float(voxels[0, 1, 0] - voxels[0, 0, 0])
+    keys = np.round(voxels[:, 0] / edge).astype(np.int64)
+    shift = keys.min(axis=0)
+    span = keys.max(axis=0) - shift + 3
+
+    def code(k: np.ndarray) -> np.ndarray:
+        k = k - shift + 1
+        return (k[:, 0] * span[1] + k[:, 1]) * span[2] + k[:, 2]
+
+    present = np.sort(code(keys))
+    vertices, triangles = [], []
+    count = 0
+    # Per axis and side: the voxels whose neighbour there is empty, and that face's corners.
+    for axis in range(3):
+        u, v = [a for a in range(3) if a != axis]
+        for side in (0, 1):
+            step = np.zeros(3, dtype=np.int64)
+            step[axis] = 1 if side else -1
+            neighbour = code(keys + step)
+            where = np.searchsorted(present, neighbour).clip(0, len(present) - 1)
+            open_face = present[where] != neighbour
+            lower, upper = voxels[open_face, 0], voxels[open_face, 1]
+            corners = np.repeat(lower[:, None, :], 4, axis=1)
+            corners[:, :, axis] = (upper if side else lower)[:, None, axis]
+            corners[:, 1, u] = upper[:, u]
+            corners[:, 2, u] = upper[:, u]
+            corners[:, 2, v] = upper[:, v]
+            corners[:, 3, v] = upper[:, v]
+            base = count + 4 * np.arange(len(lower))[:, None]
+            triangles.append(
+                np.concatenate([base + np.array([0, 1, 2]), base + np.array([0, 2, 3])])
+            )
+            vertices.append(corners.reshape(-1, 3))
+            count += 4 * len(lower)
+    return TriangleMesh(np.concatenate(vertices), np.concatenate(triangles).astype(np.int64))

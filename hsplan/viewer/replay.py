@@ -49,6 +49,7 @@ from hsplan.viewer.meshes import (
     merged_boxes,
     mesh_of,
     vertex_normals,
+    voxel_mesh,
 )
 from hsplan.viewer.three import (
     Y_TO_Z,
@@ -61,7 +62,7 @@ from hsplan.viewer.three import (
     cylinder_geometry,
     sphere_geometry,
 )
-from hsplan.world.shapes import Shape, build_shape
+from hsplan.world.shapes import Shape, build_shapes
 
 if TYPE_CHECKING:
     from hsplan.problem import Problem
@@ -361,7 +362,11 @@ def _add_obstacles(doc: Document, view: View) -> None:
         parts = _primitive(tree, shape.geometry)
         if not parts and is_mesh(shape.geometry):
             make = partial(_mesh_geometry, shape.geometry)
-            parts = [(tree.geometry(("obstacle", shape.name), make), np.eye(4))]
+            parts = [(tree.geometry(("obstacle", id(shape.geometry)), make), np.eye(4))]
+        elif shape.voxels is not None:  # an octree chunk: its voxels' outer faces
+            surface = voxel_mesh(shape.voxels)
+            make = partial(buffer_geometry, surface.vertices, surface.triangles)
+            parts = [(tree.geometry(("voxels", id(shape.geometry)), make), np.eye(4))]
         node = tree.group([tree.mesh(uuid, material, local) for uuid, local in parts])
         node.update(name=shape.name, matrix=column_major(shape.pose))
         nodes.append(node)
@@ -615,7 +620,9 @@ def _with_robot(result: PlanResult, scene: Scene, scene_path: Path) -> View:
     robot = RobotModel(config, robot_path)
     digests = (robot.digest(), content_digest(config))
     _check_digest("robot", robot_path, result.robot_sha256, *digests, "its URDF and SRDF")
-    shapes = tuple(build_shape(o, scene_path.parent, scene_path) for o in scene.obstacles)
+    shapes = tuple(
+        s for o in scene.obstacles for s in build_shapes(o, scene_path.parent, scene_path)
+    )
     return View(scene, scene_path, robot, shapes)
 
 

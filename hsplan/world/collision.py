@@ -33,10 +33,12 @@ import functools
 import itertools
 import math
 import weakref
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from time import perf_counter
 from typing import Any
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -103,26 +105,30 @@ class CollisionChecker:
         self_pairs = [(p.first, p.second) for p in gm.collisionPairs]
         varying = [(a, b) for a, b in self_pairs if parents[a] != parents[b]]
         constant = robot.rigid_pairs()
-        for shape in shapes:
-            gm.addGeometryObject(
-                pin.GeometryObject(shape.name, 0, pin.SE3(shape.pose), shape.geometry)
-            )
         gm.removeAllCollisionPairs()
-        # Pair order: varying self pairs, then robot x obstacle, then constant self pairs.
+        # Pinocchio's model holds the robot's bodies and self pairs only: varying self pairs,
+        # then constant ones. Obstacles stay out of it, so that placing the bodies costs the
+        # same with ten or ten thousand obstacles and no pair objects are made per body and
+        # obstacle; a robot-obstacle pair is a number (_obstacle_pair) checked by coal.
         for a, b in varying:
             gm.addCollisionPair(pin.CollisionPair(a, b))
-        self._obstacle_pair = np.empty((n_robot, len(shapes)), dtype=int)
-        for k in range(n_robot):
-            for o in range(len(shapes)):
-                self._obstacle_pair[k, o] = len(gm.collisionPairs)
-                gm.addCollisionPair(pin.CollisionPair(k, n_robot + o))
-        self._checked_pairs = len(gm.collisionPairs)
         for a, b in constant:
             gm.addCollisionPair(pin.CollisionPair(a, b))
+        self._self_count = len(varying)
+        self._obstacles = _Obstacles(shapes)
+        n_obstacles = len(shapes)
+        #: Pair number of (robot body k, obstacle o): after the varying self pairs.
+        self._obstacle_pair = (
+            len(varying)
+            + np.arange(n_robot)[:, None] * n_obstacles
+            + np.arange(n_obstacles)[None, :]
+        )
+        self._checked_pairs = len(varying) + n_robot * n_obstacles
         self.geom_model = gm
         self.geom_data = gm.createData()
         self.data = model.createData()
-        self.names = [g.name for g in gm.geometryObjects]
+        self._body_geometry = [g.geometry for g in gm.geometryObjects]
+        self.names = [g.name for g in gm.geometryObjects] + [s.name for s in shapes]
         self._check_constant_pairs()
 
         # Covers and certified tables depend on the robot alone and take most of the
@@ -174,7 +180,6 @@ class CollisionChecker:
             total += len(ia) * len(ib)
             sa.append(np.repeat(ia, len(ib)))
             sb.append(np.tile(ib, len(ia)))
-        self._self_count = len(varying)
         self._self_pairs = np.asarray(pair_ids, dtype=int)
         self._self_a = np.concatenate(sa) if sa else np.zeros(0, dtype=int)
         self._self_b = np.concatenate(sb) if sb else np.zeros(0, dtype=int)
@@ -205,7 +210,7 @@ class CollisionChecker:
     @property
     def pair_count(self) -> int:
         """Collision pairs of the exact check (self, robot-obstacle and constant self pairs)."""
-        return len(self.geom_model.collisionPairs)
+        return len(self.geom_model.collisionPairs) + self.n_robot * len(self.shapes)
 
     @functools.cached_property
     def solid_floor(self) -> SolidFloor:
@@ -223,12 +228,13 @@ class CollisionChecker:
         """Radius [m] around the first arm joint that contains the robot in any arm posture."""
         return self._reach_radius
 
-    def obstacles_near(self, base: np.ndarray) -> np.ndarray:
-        """(N, obstacles) mask: the obstacles the robot may reach standing at base poses
-        (N, 3) [m, rad] in any arm configuration (a conservative floor-grid lookup)."""
+    def obstacles_near(self, base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The obstacles the robot may reach standing at base poses (N, 3) [m, rad] in any arm
+        configuration (a conservative floor-grid lookup), as (pose, obstacle) index pairs
+        sorted by pose, then obstacle."""
         base = np.atleast_2d(base)
         ax, ay = self._floor_anchor(base[:, 0], base[:, 1], np.cos(base[:, 2]), np.sin(base[:, 2]))
-        return self._reach_grid.lookup(np.column_stack([ax, ay]))
+        return self._reach_grid.pairs(np.column_stack([ax, ay]))
 
     def _floor_anchor(self, x: Any, y: Any, cos_t: Any, sin_t: Any) -> tuple[Any, Any]:
         """World floor position of the reach sphere's centre for base (x, y, theta): python
@@ -365,7 +371,7 @@ class CollisionChecker:
         # Obstacles: the floor grid names the few within reach of the base, if any.
         if self.field.count:
             near_obstacles = self._reach_grid.candidates(*self._floor_anchor(x, y, cos_t, sin_t))
-            if near_obstacles:
+            if len(near_obstacles):
                 suspects += self._obstacle_suspects_one(world, near_obstacles)
 
         if not suspects:
@@ -376,18 +382,20 @@ class CollisionChecker:
         free = True
         for p in suspects:
             checked += 1
-            if pin.computeCollision(gm, gd, p):
+            if self._pair_collides(p):
                 free = False
                 break
         self.stats.exact_pairs += checked
         return free
 
     def exact_is_free(self, q: np.ndarray) -> bool:
-        """Reference answer: pinocchio's exact check over every collision pair."""
+        """Reference answer: pinocchio's exact check over every self pair, coal's over every
+        robot-obstacle pair (skipping only pairs whose bounding boxes are apart)."""
         q_pin = self.robot.to_pin(np.asarray(q, dtype=float))
-        return not pin.computeCollisions(
-            self.robot.pin_model, self.data, self.geom_model, self.geom_data, q_pin, True
-        )
+        model, data, gm, gd = self.robot.pin_model, self.data, self.geom_model, self.geom_data
+        if pin.computeCollisions(model, data, gm, gd, q_pin, True):
+            return False
+        return not any(True for _ in self._obstacle_hits(stop_at_first=True))
 
     def report(self, q: np.ndarray) -> CollisionReport:
         """Every colliding pair of one configuration, by body name (exact check)."""
@@ -400,7 +408,50 @@ class CollisionChecker:
             if result.isCollision():
                 pair = self.geom_model.collisionPairs[k]
                 hits.append((self.body_name(pair.first), self.body_name(pair.second)))
+        for k, o in self._obstacle_hits(stop_at_first=False):
+            hits.append((self.body_name(k), self.shapes[o].name))
         return CollisionReport(not hits, tuple(hits))
+
+    def place(self, q: np.ndarray) -> None:
+        """Place the robot's bodies at configuration ``q`` for :meth:`body_hits_obstacle`."""
+        pin.updateGeometryPlacements(
+            self.robot.pin_model,
+            self.data,
+            self.geom_model,
+            self.geom_data,
+            self.robot.to_pin(np.asarray(q, dtype=float)),
+        )
+
+    def body_hits_obstacle(self, body: int, obstacle: int) -> bool:
+        """Exact check of robot body ``body`` (a geometry index below :attr:`n_robot`) against
+        obstacle ``obstacle``, with the bodies where :meth:`place` last put them."""
+        return self._obstacles.collide(
+            self._body_geometry[body], self.geom_data.oMg[body], obstacle
+        )
+
+    def _pair_collides(self, p: int) -> bool:
+        """Exact check of pair number ``p`` (a varying self pair or a robot-obstacle pair)
+        with the bodies placed in :attr:`geom_data`."""
+        if p < self._self_count:
+            return bool(pin.computeCollision(self.geom_model, self.geom_data, p))
+        body, obstacle = divmod(p - self._self_count, len(self.shapes))
+        return self._obstacles.collide(
+            self._body_geometry[body], self.geom_data.oMg[body], obstacle
+        )
+
+    def _obstacle_hits(self, *, stop_at_first: bool) -> Iterator[tuple[int, int]]:
+        """The (body, obstacle) pairs that collide with the bodies placed in
+        :attr:`geom_data`, every pair whose world bounding boxes meet checked by coal."""
+        if not self.shapes:
+            return
+        oMg = self.geom_data.oMg
+        for k in range(self.n_robot):
+            lower, upper = _world_aabb(self._body_geometry[k], oMg[k])
+            for o in self._obstacles.overlapping(lower, upper):
+                if self._obstacles.collide(self._body_geometry[k], oMg[k], o):
+                    yield k, o
+                    if stop_at_first:
+                        return
 
     def body_name(self, geometry: int) -> str:
         """Name of a geometry in reports: the link of a robot body (pinocchio names robot
@@ -507,7 +558,7 @@ class CollisionChecker:
         """Append the robot-obstacle pairs whose coarse spheres touch the obstacle."""
         # Stage 0: obstacles within the robot's reach of where the base stands.
         anchor = transform_points(placements[:, 1, :2], self._reach_center)
-        cand, cand_obstacle = _nonzero(self._reach_grid.lookup(anchor))
+        cand, cand_obstacle = self._reach_grid.pairs(anchor)
         if not len(cand):
             return
         # Stage 1: coarse spheres of every body against each nearby obstacle; per body,
@@ -521,13 +572,12 @@ class CollisionChecker:
         pairs.append(self._obstacle_pair_stored[stored, cand_obstacle[hit_c]])
         clearances.append(body_clearance[stored, hit_c])
 
-    def _obstacle_suspects_one(self, world: np.ndarray, obstacles: tuple[int, ...]) -> list[int]:
+    def _obstacle_suspects_one(self, world: np.ndarray, index: np.ndarray) -> list[int]:
         """One state's obstacle pairs the coarse spheres cannot clear.
 
         ``world`` is the flat (joint, 4, slot) sphere layout of :meth:`is_free`;
-        ``obstacles`` the obstacles within reach.
+        ``index`` the obstacles within reach.
         """
-        index = np.array(obstacles)
         centers = world.take(self._single_index).T[:, :, None]  # (S, 3, 1)
         dist = self.field.distances_columns(centers, index)  # (S, K)
         stored, k = _nonzero(self._coarse.reduce(dist <= self._coarse.radius[:, None]))
@@ -547,13 +597,20 @@ class CollisionChecker:
         bounds = [0, *(np.flatnonzero(np.diff(states)) + 1).tolist(), len(states)]
         state_list, pair_list = states.tolist(), pairs.tolist()
         checked = 0
+        self_count, n_obstacles = self._self_count, len(self.shapes)
+        bodies, obstacles, oMg = self._body_geometry, self._obstacles, gd.oMg
         # Plain python: numpy's per-call cost would dominate these few iterations.
         for lo, hi in itertools.pairwise(bounds):
             n = state_list[lo]
             update(model, data, gm, gd, q_pin[n])
             for p in pair_list[lo:hi]:
                 checked += 1
-                if collide(gm, gd, p):
+                if p < self_count:
+                    hit = collide(gm, gd, p)
+                else:
+                    body, obstacle = divmod(p - self_count, n_obstacles)
+                    hit = obstacles.collide(bodies[body], oMg[body], obstacle)
+                if hit:
                     free[n] = False
                     break
         self.stats.exact_pairs += checked
@@ -752,7 +809,7 @@ class CollisionChecker:
         pin.updateGeometryPlacements(
             self.robot.pin_model, self.data, self.geom_model, self.geom_data, q_pin
         )
-        for p in range(self._checked_pairs, len(self.geom_model.collisionPairs)):
+        for p in range(self._self_count, len(self.geom_model.collisionPairs)):
             if pin.computeCollision(self.geom_model, self.geom_data, p):
                 pair = self.geom_model.collisionPairs[p]
                 a, b = self.body_name(pair.first), self.body_name(pair.second)
@@ -762,6 +819,47 @@ class CollisionChecker:
                     "'locked_joints'",
                     source=self.robot.config_path,
                 )
+
+
+class _Obstacles:
+    """The scene's obstacles as coal checks them: geometry, world transform, world AABB."""
+
+    def __init__(self, shapes: list[Shape]) -> None:
+        self.geometry = [s.geometry for s in shapes]
+        self.transform = [coal.Transform3s(s.pose[:3, :3], s.pose[:3, 3]) for s in shapes]
+        lower, upper = np.zeros((len(shapes), 3)), np.zeros((len(shapes), 3))
+        for o, (geometry, transform) in enumerate(zip(self.geometry, self.transform, strict=True)):
+            lower[o], upper[o] = _world_aabb(geometry, transform)
+        self.lower, self.upper = lower, upper
+        # Pinocchio's default request: a yes/no answer, no contact points.
+        self.request = coal.CollisionRequest()
+        self.request.enable_contact = False
+        self.result = coal.CollisionResult()
+
+    def collide(self, geometry: coal.CollisionGeometry, placement: Any, o: int) -> bool:
+        """Exact coal check of ``geometry`` at ``placement`` (a pinocchio SE3 or coal
+        transform) against obstacle ``o``."""
+        self.result.clear()
+        return bool(
+            coal.collide(
+                geometry, placement, self.geometry[o], self.transform[o], self.request, self.result
+            )
+        )
+
+    def overlapping(self, lower: np.ndarray, upper: np.ndarray) -> list[int]:
+        """Obstacles whose world AABB meets the box [lower, upper] (padded by 1e-6 m)."""
+        meets = np.all((self.lower <= upper + 1e-6) & (self.upper >= lower - 1e-6), axis=1)
+        return np.flatnonzero(meets).tolist()
+
+
+def _world_aabb(geometry: coal.CollisionGeometry, placement: Any) -> tuple[np.ndarray, np.ndarray]:
+    """World AABB (lower, upper) of a geometry at a pinocchio SE3 or coal transform."""
+    if not isinstance(placement, coal.Transform3s):
+        placement = coal.Transform3s(placement.rotation, placement.translation)
+    body = coal.CollisionObject(geometry, placement)
+    body.computeAABB()
+    box = body.getAABB()
+    return np.array(box.min_, dtype=float), np.array(box.max_, dtype=float)
 
 
 #: Robot-only parts of a checker (fine and coarse covers, certified tables) per robot model

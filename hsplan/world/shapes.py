@@ -19,10 +19,16 @@ from hsplan.config.scene import (
     CylinderObstacle,
     MeshObstacle,
     Obstacle,
+    OccupancyMapObstacle,
+    PointCloudObstacle,
     SphereObstacle,
 )
 from hsplan.errors import ConfigError
 from hsplan.io import not_a_file
+from hsplan.world.chunks import SPLIT_TRIANGLES, mesh_arrays, mesh_chunks, octree_chunks, voxel_keys
+from hsplan.world.gridmap import map_boxes
+from hsplan.world.mapfile import read_occupancy_map
+from hsplan.world.pointfile import read_points
 
 
 @dataclass(frozen=True)
@@ -35,6 +41,9 @@ class Shape:
     kind: str  #: filter primitive: "box", "sphere" or "cylinder"
     half: np.ndarray  #: box half extents / (radius, radius, half length) / (radius, 0, 0)
     center: np.ndarray  #: filter primitive centre in the shape frame (mesh AABB centre)
+    #: For an octree: its solid voxels as world boxes (V, 2, 3) of (lower, upper) corners [m],
+    #: which floor rasters mark instead of the whole filter box.
+    voxels: np.ndarray | None = None
 
     @property
     def footprint(self) -> np.ndarray:
@@ -44,10 +53,76 @@ class Shape:
         return (local @ self.pose[:3, :3].T + self.pose[:3, 3])[:, :2]
 
 
+def build_shapes(
+    obstacle: Obstacle, scene_dir: Path | None = None, source: Path | None = None
+) -> list[Shape]:
+    """Turn a validated scene obstacle into the :class:`Shape` s it is checked as: one for
+    a primitive or a small mesh; a map's merged boxes (:mod:`hsplan.world.gridmap`); a
+    point cloud's octree chunks and a large mesh's chunks (:mod:`hsplan.world.chunks`)."""
+    if isinstance(obstacle, OccupancyMapObstacle):
+        return _map_shapes(obstacle, scene_dir, source)
+    if isinstance(obstacle, PointCloudObstacle):
+        return _cloud_shapes(obstacle, scene_dir, source)
+    shape = build_shape(obstacle, scene_dir, source)
+    geometry = shape.geometry
+    if not isinstance(geometry, coal.BVHModelBase) or geometry.num_tris <= SPLIT_TRIANGLES:
+        return [shape]
+    out = []
+    for model, lower, upper in mesh_chunks(*mesh_arrays(geometry)):
+        half, centre = 0.5 * (upper - lower), 0.5 * (upper + lower)
+        out.append(Shape(shape.name, model, shape.pose, "box", half, centre))
+    return out
+
+
+def _map_shapes(
+    obstacle: OccupancyMapObstacle, scene_dir: Path | None, source: Path | None
+) -> list[Shape]:
+    where = f"obstacle '{obstacle.name}': field 'file': "
+    grid = read_occupancy_map(obstacle.resolve(scene_dir), source=source, where=where)
+    centres, sizes, yaw = map_boxes(grid, obstacle.height, obstacle.unknown == "occupied")
+    rotation = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+    zero = np.zeros(3)
+    out = []
+    for centre, size in zip(centres, sizes, strict=True):
+        pose = np.eye(4)
+        pose[:3, :3] = rotation
+        pose[:3, 3] = centre
+        out.append(Shape(obstacle.name, coal.Box(*size), pose, "box", 0.5 * size, zero))
+    return out
+
+
+def _cloud_shapes(
+    obstacle: PointCloudObstacle, scene_dir: Path | None, source: Path | None
+) -> list[Shape]:
+    where = f"obstacle '{obstacle.name}': field 'file': "
+    points = read_points(obstacle.resolve(scene_dir), source=source, where=where)
+    if obstacle.floor_cut is not None:
+        points = points[points[:, 2] > obstacle.floor_cut]
+        if not len(points):
+            raise ConfigError(
+                f"obstacle '{obstacle.name}': field 'floor_cut': no point lies above "
+                f"{obstacle.floor_cut} m",
+                source=source,
+            )
+    res = obstacle.resolution
+    keys = voxel_keys(points, res)
+    out = []
+    for tree, lower, upper in octree_chunks(keys, res):
+        half, centre = 0.5 * (upper - lower), 0.5 * (upper + lower)
+        boxes = np.asarray(tree.toBoxes())[:, :4]  # centre x, y, z and edge of each voxel
+        voxels = np.stack(
+            [boxes[:, :3] - 0.5 * boxes[:, 3:4], boxes[:, :3] + 0.5 * boxes[:, 3:4]], axis=1
+        )
+        out.append(Shape(obstacle.name, tree, np.eye(4), "box", half, centre, voxels))
+    return out
+
+
 def build_shape(
     obstacle: Obstacle, scene_dir: Path | None = None, source: Path | None = None
 ) -> Shape:
-    """Turn a validated scene obstacle into a :class:`Shape`."""
+    """Turn a validated primitive or mesh obstacle into one :class:`Shape` (a mesh whole)."""
+    if isinstance(obstacle, (OccupancyMapObstacle, PointCloudObstacle)):
+        raise TypeError(f"obstacle '{obstacle.name}' is several shapes: use build_shapes")
     pose = np.eye(4)
     pose[:3, :3] = obstacle.rotation()
     pose[:3, 3] = obstacle.position
@@ -183,6 +258,10 @@ class ReachGrid:
     exact distance to a convex primitive), no anchor in a cell is within reach of an obstacle
     the cell does not list; outside the grid no obstacle is within reach. Replaces a distance
     computation to every obstacle by one index computation.
+
+    The lists are stored sparse (compressed rows: per cell a slice of one obstacle array,
+    sorted), so memory grows with the (cell, obstacle) pairs within reach, not with cells
+    times obstacles: ten thousand obstacles cost what their neighbourhoods hold.
     """
 
     def __init__(
@@ -197,9 +276,7 @@ class ReachGrid:
         if not field.count:
             self.lower, self.cell, self.shape = np.zeros(2), 1.0, (0, 0)
             self._x0 = self._y0 = 0.0
-            self.mask = np.zeros((1, 0), dtype=bool)
-            self._pattern_of: list[int] = [0]
-            self._patterns: list[tuple[int, ...]] = [()]
+            self._set_rows(np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
             return
         # Bounding sphere of each primitive around its origin: the grid's extent.
         bound = np.linalg.norm(field.half, axis=1) + field.rho
@@ -207,47 +284,96 @@ class ReachGrid:
         lower = (field.origin[:, :2] - bound[:, None]).min(axis=0) - margin
         upper = (field.origin[:, :2] + bound[:, None]).max(axis=0) + margin
         cell = max(cell, float((upper - lower).max()) / max_cells)
+        # Thousands of obstacles: cells grow until their windows (below) hold at most about
+        # _WINDOW_CELLS cells in all, which bounds the construction time (lists get longer
+        # by at most a cell's half diagonal of reach).
+        windows = float((4.0 * (bound + margin) ** 2).sum())
+        cell = max(cell, math.sqrt(windows / _WINDOW_CELLS))
+        margin = reach + 2.0 * cell
         nx, ny = np.ceil((upper - lower) / cell).astype(int).tolist()
-        slack = reach + cell * np.sqrt(0.5)  # reach plus the half diagonal of a cell
-        near = np.zeros((nx, ny, field.count), dtype=bool)
-        for o in range(field.count):
-            # Only the cells within the obstacle's bounding circle plus the margin can be
-            # within reach of it.
-            lo = np.floor((field.origin[o, :2] - bound[o] - margin - lower) / cell).astype(int)
-            hi = np.ceil((field.origin[o, :2] + bound[o] + margin - lower) / cell).astype(int)
-            (x0, y0), (x1, y1) = np.maximum(lo, 0), np.minimum(hi, (nx, ny))
-            gx = lower[0] + cell * (np.arange(x0, x1) + 0.5)
-            gy = lower[1] + cell * (np.arange(y0, y1) + 0.5)
-            points = np.stack(np.meshgrid(gx, gy, [height], indexing="ij"), axis=-1).reshape(-1, 3)
-            d = field.distances_to(points, np.full(len(points), o))
-            near[x0:x1, y0:y1, o] = (d <= slack).reshape(x1 - x0, y1 - y0)
-        # The last row stands for "outside the grid": nothing within reach.
-        self.mask = np.vstack(
-            [near.reshape(nx * ny, field.count), np.zeros((1, field.count), bool)]
-        )
         self.lower, self.cell, self.shape = lower, cell, (nx, ny)
         self._x0, self._y0 = float(lower[0]), float(lower[1])
-        # Few distinct obstacle sets occur: python tuples of them for the one-state lookup
-        # (rows packed to bytes, so that finding the distinct ones is a 1-D sort).
-        packed = np.packbits(self.mask, axis=1)
-        rows = np.ascontiguousarray(packed).view(np.dtype((np.void, packed.shape[1]))).ravel()
-        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-        self._patterns = [tuple(np.flatnonzero(self.mask[i]).tolist()) for i in first]
-        self._pattern_of = inverse.ravel().tolist()
+        slack = reach + cell * np.sqrt(0.5)  # reach plus the half diagonal of a cell
+        # Only the cells within an obstacle's bounding circle plus the margin can be within
+        # reach of it: per obstacle, that window of cells, tested in batches of obstacles
+        # that bound the temporaries to a few million cells.
+        lo = np.floor((field.origin[:, :2] - (bound + margin)[:, None] - lower) / cell)
+        hi = np.ceil((field.origin[:, :2] + (bound + margin)[:, None] - lower) / cell)
+        lo = np.maximum(lo.astype(np.int64), 0)
+        hi = np.minimum(hi.astype(np.int64), (nx, ny))
+        width = np.maximum(hi - lo, 0)
+        counts = width[:, 0] * width[:, 1]
+        cells_of, obstacles_of = [], []
+        first = 0
+        while first < field.count:
+            last = (
+                first
+                + 1
+                + int(np.searchsorted(np.cumsum(counts[first:]), _WINDOW_BATCH, side="right"))
+            )
+            batch = np.arange(first, min(last, field.count))
+            first = int(batch[-1]) + 1
+            n = counts[batch]
+            obstacle = np.repeat(batch, n)
+            offset = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+            wy = width[obstacle, 1]
+            ix = lo[obstacle, 0] + offset // wy
+            iy = lo[obstacle, 1] + offset % wy
+            points = np.column_stack(
+                [
+                    lower[0] + cell * (ix + 0.5),
+                    lower[1] + cell * (iy + 0.5),
+                    np.full(len(ix), height),
+                ]
+            )
+            near = field.distances_to(points, obstacle) <= slack
+            cells_of.append(ix[near] * ny + iy[near])
+            obstacles_of.append(obstacle[near])
+        cell_id = np.concatenate(cells_of)
+        obstacle = np.concatenate(obstacles_of)
+        order = np.lexsort((obstacle, cell_id))
+        # Row nx * ny stands for "outside the grid": nothing within reach.
+        starts = np.searchsorted(cell_id[order], np.arange(nx * ny + 2))
+        self._set_rows(starts, obstacle[order])
 
-    def candidates(self, x: float, y: float) -> tuple[int, ...]:
-        """Obstacles possibly within reach of an anchor at (x, y) [m] (python floats)."""
+    def _set_rows(self, starts: np.ndarray, obstacles: np.ndarray) -> None:
+        self._starts = starts.astype(np.int64)
+        self._obstacles = obstacles.astype(np.int64)
+        self._start_list: list[int] = self._starts.tolist()  # for the one-state lookup
+
+    @property
+    def pair_count(self) -> int:
+        """Stored (cell, obstacle) pairs."""
+        return len(self._obstacles)
+
+    def _cell(self, x: float, y: float) -> int:
         nx, ny = self.shape
         ix = math.floor((x - self._x0) / self.cell)
         iy = math.floor((y - self._y0) / self.cell)
-        if 0 <= ix < nx and 0 <= iy < ny:
-            return self._patterns[self._pattern_of[ix * ny + iy]]
-        return self._patterns[self._pattern_of[-1]]
+        return ix * ny + iy if 0 <= ix < nx and 0 <= iy < ny else nx * ny
 
-    def lookup(self, xy: np.ndarray) -> np.ndarray:
-        """(N, count) mask of the obstacles possibly within reach of anchors xy (N, 2) [m]."""
+    def candidates(self, x: float, y: float) -> np.ndarray:
+        """Obstacles possibly within reach of an anchor at (x, y) [m] (python floats),
+        ascending."""
+        row = self._cell(x, y)
+        return self._obstacles[self._start_list[row] : self._start_list[row + 1]]
+
+    def pairs(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(anchor, obstacle) index pairs of the obstacles possibly within reach of anchors
+        xy (N, 2) [m], by anchor and then by obstacle."""
         nx, ny = self.shape
         index = np.floor((xy - self.lower) / self.cell).astype(np.int64)
         ix, iy = index[:, 0], index[:, 1]
         inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-        return np.take(self.mask, np.where(inside, ix * ny + iy, nx * ny), axis=0)
+        row = np.where(inside, ix * ny + iy, nx * ny)
+        begin = self._starts[row]
+        n = self._starts[row + 1] - begin
+        anchor = np.repeat(np.arange(len(xy)), n)
+        position = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n - begin, n)
+        return anchor, self._obstacles[position]
+
+
+#: Most (cell, obstacle) candidates a :class:`ReachGrid` tests at once, and about the most
+#: it tests in all.
+_WINDOW_BATCH = 2_000_000
+_WINDOW_CELLS = 4_000_000
