@@ -282,3 +282,16 @@ def test_obstacles_stay_out_of_pinocchio(pr2: RobotModel) -> None:
     q = np.concatenate([[3.0, 0.0, 0.0], np.clip(0.0, pr2.arm_lower, pr2.arm_upper)])
     report = checker.report(q)
     assert not report.free and ("base_link", "b3") in report.pairs
+
+
+def test_bundled_map_is_what_the_script_draws(tmp_path: Path) -> None:
+    import importlib.util
+
+    script = SCENES.parent / "scripts" / "draw_office_map.py"
+    spec = importlib.util.spec_from_file_location("draw_office_map", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.write(tmp_path)
+    for name in ("office.pgm", "office.yaml"):
+        assert (tmp_path / name).read_bytes() == (SCENES / "maps" / name).read_bytes(), name

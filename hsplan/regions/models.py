@@ -161,7 +161,7 @@ def _collides(
     half: np.ndarray,
     rho: np.ndarray,
 ) -> np.ndarray:
-    """Per pose: obstacles whose bounding circle the model's horizontal reach meets (among
+    """Per pose: obstacles whose floor bounding box the model's horizontal reach meets (among
     the candidates of the pose's cell: ``cell_starts`` / ``cell_items`` over ``nx`` x ``ny``
     cells of edge ``cell`` from (x0, y0)), then coarse spheres against each, then the fine
     spheres of a touching coarse one; stops at the first fine contact. The same tests as
@@ -169,9 +169,13 @@ def _collides(
     at most r + rho)."""
     n, m = len(base), len(origin)
     out = np.zeros(n, dtype=np.bool_)
-    bound = np.empty(m)
+    # Half extents of each obstacle's world bounding box on the floor (rounding included).
+    extent = np.empty((m, 2))
     for o in range(m):
-        bound[o] = np.sqrt(half[o, 0] ** 2 + half[o, 1] ** 2 + half[o, 2] ** 2) + rho[o]
+        for a in range(2):
+            extent[o, a] = rho[o]
+            for b in range(3):
+                extent[o, a] += abs(rot_t[o, b, a]) * half[o, b]
     for p in range(n):
         x, y = base[p, 0], base[p, 1]
         c, s = np.cos(base[p, 2]), np.sin(base[p, 2])
@@ -184,8 +188,9 @@ def _collides(
             o = cell_items[k]
             if out[p]:
                 break
-            gap = reach + bound[o]
-            if (origin[o, 0] - x) ** 2 + (origin[o, 1] - y) ** 2 > gap * gap:
+            gx = max(abs(origin[o, 0] - x) - extent[o, 0], 0.0)
+            gy = max(abs(origin[o, 1] - y) - extent[o, 1], 0.0)
+            if gx * gx + gy * gy > reach * reach:
                 continue
             for g in range(len(coarse_radii)):
                 gap2 = _placed_gap2(rot_t, origin, half, o, x, y, c, s, coarse_centers[g])

@@ -128,6 +128,8 @@ class CollisionChecker:
         self.geom_data = gm.createData()
         self.data = model.createData()
         self._body_geometry = [g.geometry for g in gm.geometryObjects]
+        #: Corners (bodies, 8, 3) of each body's local AABB, in its geometry frame.
+        self._body_corners = np.array([_aabb_corners(g) for g in self._body_geometry])
         self.names = [g.name for g in gm.geometryObjects] + [s.name for s in shapes]
         self._check_constant_pairs()
 
@@ -445,13 +447,20 @@ class CollisionChecker:
         if not self.shapes:
             return
         oMg = self.geom_data.oMg
-        for k in range(self.n_robot):
-            lower, upper = _world_aabb(self._body_geometry[k], oMg[k])
-            for o in self._obstacles.overlapping(lower, upper):
-                if self._obstacles.collide(self._body_geometry[k], oMg[k], o):
-                    yield k, o
-                    if stop_at_first:
-                        return
+        # World AABBs of the bodies: their local boxes' corners placed (all bodies at once).
+        frames = np.array([oMg[k].homogeneous for k in range(self.n_robot)])
+        corners = np.einsum("kij,kcj->kci", frames[:, :3, :3], self._body_corners)
+        corners += frames[:, None, :3, 3]
+        lower, upper = corners.min(axis=1), corners.max(axis=1)
+        obstacles = self._obstacles
+        meets = (obstacles.lower[None] <= upper[:, None] + 1e-6) & (
+            obstacles.upper[None] >= lower[:, None] - 1e-6
+        )
+        for k, o in zip(*np.nonzero(meets.all(axis=2)), strict=True):
+            if obstacles.collide(self._body_geometry[k], oMg[int(k)], int(o)):
+                yield int(k), int(o)
+                if stop_at_first:
+                    return
 
     def body_name(self, geometry: int) -> str:
         """Name of a geometry in reports: the link of a robot body (pinocchio names robot
@@ -846,10 +855,14 @@ class _Obstacles:
             )
         )
 
-    def overlapping(self, lower: np.ndarray, upper: np.ndarray) -> list[int]:
-        """Obstacles whose world AABB meets the box [lower, upper] (padded by 1e-6 m)."""
-        meets = np.all((self.lower <= upper + 1e-6) & (self.upper >= lower - 1e-6), axis=1)
-        return np.flatnonzero(meets).tolist()
+
+
+def _aabb_corners(geometry: coal.CollisionGeometry) -> np.ndarray:
+    """The 8 corners (8, 3) of a geometry's local AABB."""
+    geometry.computeLocalAABB()
+    lo = np.asarray(geometry.aabb_local.min_, dtype=float)
+    hi = np.asarray(geometry.aabb_local.max_, dtype=float)
+    return np.array([[(lo, hi)[(c >> a) & 1][a] for a in range(3)] for c in range(8)])
 
 
 def _world_aabb(geometry: coal.CollisionGeometry, placement: Any) -> tuple[np.ndarray, np.ndarray]:

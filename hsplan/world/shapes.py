@@ -13,6 +13,7 @@ from pathlib import Path
 
 import coal
 import numpy as np
+from numba import njit
 
 from hsplan.config.scene import (
     BoxObstacle,
@@ -214,9 +215,11 @@ class ShapeField:
 
     def distances_to(self, points: np.ndarray, index: np.ndarray) -> np.ndarray:
         """Distance lower bounds from points (M, 3) to the shapes ``index`` (M,): shape (M,)."""
-        local = self._local(points - self.origin[index], self.rot_t[index])
+        delta = points - self.origin[index]
+        # (The rotations are gathered only if some shape has one: 72 bytes a point.)
+        local = delta if self.axis_aligned else self._local(delta, self.rot_t[index])
         excess = np.maximum(np.abs(local) - self.half[index], 0.0)
-        return np.sqrt((excess * excess).sum(axis=-1)) - self.rho[index]
+        return np.sqrt(np.einsum("ij,ij->i", excess, excess)) - self.rho[index]
 
     def _squared_excess(
         self, x: np.ndarray, y: np.ndarray, z: np.ndarray, index: np.ndarray
@@ -278,63 +281,35 @@ class ReachGrid:
             self._x0 = self._y0 = 0.0
             self._set_rows(np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
             return
-        # Bounding sphere of each primitive around its origin: the grid's extent.
-        bound = np.linalg.norm(field.half, axis=1) + field.rho
+        # Half extents of each primitive's world bounding box on the floor: the grid's extent.
+        extent = np.einsum("nji,nj->ni", np.abs(field.rot_t), field.half)[:, :2]
+        extent += field.rho[:, None]
         margin = reach + 2.0 * cell
-        lower = (field.origin[:, :2] - bound[:, None]).min(axis=0) - margin
-        upper = (field.origin[:, :2] + bound[:, None]).max(axis=0) + margin
+        lower = (field.origin[:, :2] - extent).min(axis=0) - margin
+        upper = (field.origin[:, :2] + extent).max(axis=0) + margin
         cell = max(cell, float((upper - lower).max()) / max_cells)
         # Thousands of obstacles: cells grow until their windows (below) hold at most about
         # _WINDOW_CELLS cells in all, which bounds the construction time (lists get longer
         # by at most a cell's half diagonal of reach).
-        windows = float((4.0 * (bound + margin) ** 2).sum())
+        windows = float(np.prod(2.0 * (extent + margin), axis=1).sum())
         cell = max(cell, math.sqrt(windows / _WINDOW_CELLS))
         margin = reach + 2.0 * cell
         nx, ny = np.ceil((upper - lower) / cell).astype(int).tolist()
         self.lower, self.cell, self.shape = lower, cell, (nx, ny)
         self._x0, self._y0 = float(lower[0]), float(lower[1])
         slack = reach + cell * np.sqrt(0.5)  # reach plus the half diagonal of a cell
-        # Only the cells within an obstacle's bounding circle plus the margin can be within
+        # Only the cells within an obstacle's floor box grown by the margin can be within
         # reach of it: per obstacle, that window of cells, tested in batches of obstacles
         # that bound the temporaries to a few million cells.
-        lo = np.floor((field.origin[:, :2] - (bound + margin)[:, None] - lower) / cell)
-        hi = np.ceil((field.origin[:, :2] + (bound + margin)[:, None] - lower) / cell)
+        lo = np.floor((field.origin[:, :2] - extent - margin - lower) / cell)
+        hi = np.ceil((field.origin[:, :2] + extent + margin - lower) / cell)
         lo = np.maximum(lo.astype(np.int64), 0)
         hi = np.minimum(hi.astype(np.int64), (nx, ny))
-        width = np.maximum(hi - lo, 0)
-        counts = width[:, 0] * width[:, 1]
-        cells_of, obstacles_of = [], []
-        first = 0
-        while first < field.count:
-            last = (
-                first
-                + 1
-                + int(np.searchsorted(np.cumsum(counts[first:]), _WINDOW_BATCH, side="right"))
-            )
-            batch = np.arange(first, min(last, field.count))
-            first = int(batch[-1]) + 1
-            n = counts[batch]
-            obstacle = np.repeat(batch, n)
-            offset = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
-            wy = width[obstacle, 1]
-            ix = lo[obstacle, 0] + offset // wy
-            iy = lo[obstacle, 1] + offset % wy
-            points = np.column_stack(
-                [
-                    lower[0] + cell * (ix + 0.5),
-                    lower[1] + cell * (iy + 0.5),
-                    np.full(len(ix), height),
-                ]
-            )
-            near = field.distances_to(points, obstacle) <= slack
-            cells_of.append(ix[near] * ny + iy[near])
-            obstacles_of.append(obstacle[near])
-        cell_id = np.concatenate(cells_of)
-        obstacle = np.concatenate(obstacles_of)
-        order = np.lexsort((obstacle, cell_id))
-        # Row nx * ny stands for "outside the grid": nothing within reach.
-        starts = np.searchsorted(cell_id[order], np.arange(nx * ny + 2))
-        self._set_rows(starts, obstacle[order])
+        starts, obstacles = _reach_rows(
+            field.origin, field.rot_t, field.half, field.rho, lo, hi, nx, ny,
+            float(lower[0]), float(lower[1]), float(cell), float(height), float(slack),
+        )  # fmt: skip
+        self._set_rows(starts, obstacles)
 
     def _set_rows(self, starts: np.ndarray, obstacles: np.ndarray) -> None:
         self._starts = starts.astype(np.int64)
@@ -373,7 +348,47 @@ class ReachGrid:
         return anchor, self._obstacles[position]
 
 
-#: Most (cell, obstacle) candidates a :class:`ReachGrid` tests at once, and about the most
-#: it tests in all.
-_WINDOW_BATCH = 2_000_000
+#: About the most (cell, obstacle) candidates a :class:`ReachGrid` tests.
 _WINDOW_CELLS = 4_000_000
+
+
+@njit(cache=True)
+def _reach_rows(origin, rot_t, half, rho, lo, hi, nx, ny, x0, y0, cell, height, slack):
+    """The compressed rows of a :class:`ReachGrid`: per cell (row-major, then the outside
+    row), the obstacles whose distance lower bound from the cell's centre at ``height`` is
+    at most ``slack``, ascending; tested over each obstacle's window of cells [lo, hi)."""
+    m = origin.shape[0]
+    total = 0
+    for o in range(m):
+        total += max(hi[o, 0] - lo[o, 0], 0) * max(hi[o, 1] - lo[o, 1], 0)
+    cells = np.empty(total, np.int64)
+    owner = np.empty(total, np.int64)
+    kept = 0
+    for o in range(m):
+        for i in range(lo[o, 0], hi[o, 0]):
+            dx = x0 + cell * (i + 0.5) - origin[o, 0]
+            for j in range(lo[o, 1], hi[o, 1]):
+                dy = y0 + cell * (j + 0.5) - origin[o, 1]
+                dz = height - origin[o, 2]
+                sq = 0.0
+                for a in range(3):
+                    along = rot_t[o, a, 0] * dx + rot_t[o, a, 1] * dy + rot_t[o, a, 2] * dz
+                    excess = abs(along) - half[o, a]
+                    if excess > 0.0:
+                        sq += excess * excess
+                if np.sqrt(sq) - rho[o] <= slack:
+                    cells[kept] = i * ny + j
+                    owner[kept] = o
+                    kept += 1
+    # Counting sort by cell; obstacles stay ascending within a cell.
+    starts = np.zeros(nx * ny + 2, np.int64)
+    for k in range(kept):
+        starts[cells[k] + 1] += 1
+    for c in range(nx * ny + 1):
+        starts[c + 1] += starts[c]
+    fill = starts[:-1].copy()
+    obstacles = np.empty(kept, np.int64)
+    for k in range(kept):
+        obstacles[fill[cells[k]]] = owner[k]
+        fill[cells[k]] += 1
+    return starts, obstacles
