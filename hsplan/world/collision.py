@@ -856,7 +856,6 @@ class _Obstacles:
         )
 
 
-
 def _aabb_corners(geometry: coal.CollisionGeometry) -> np.ndarray:
     """The 8 corners (8, 3) of a geometry's local AABB."""
     geometry.computeLocalAABB()
