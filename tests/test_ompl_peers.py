@@ -164,3 +164,35 @@ def test_no_ompl_noise_reaches_the_terminal(tmp_path: Path) -> None:
     assert json.loads(out.read_text())["planner"] == "ompl:RRTstar"
     for noise in ("leaked", "nanobind", "Info:", "Warning:", "Debug:"):
         assert noise not in done.stderr + done.stdout, noise
+
+
+def test_solution_ends_are_checked() -> None:
+    start, goal, x = np.zeros(3), np.ones(3), np.full(3, 0.5)
+    goals = goal[None]
+    ends = ompl_peers.solution_ends
+    assert ends(np.array([start, x, goal]), start, goals) == "forward"
+    assert ends(np.array([goal, x, start]), start, goals) == "reversed"
+    assert ends(np.array([goal, x, goal]), start, goals) is None  # AORRTC's, see below
+    assert ends(np.array([start + 1e-9, goal]), start, goals) == "forward"  # round-off
+    assert ends(np.array([start + 1e-3, goal]), start, goals) is None
+    assert ends(np.array([start]), start, goals) is None
+
+
+def test_aorrtc_never_hands_out_a_path_it_did_not_join_to_the_start() -> None:
+    # OMPL 2.0's AORRTC ends this run with the solution goal -> x -> goal (its connect step
+    # can take both halves from the goal tree, and a GoalState accepts any start/goal pair).
+    # The adapter used to overwrite the path's first state with the start, so the segment
+    # start -> x was never checked and the final re-check rejected it (INVALID_PATH). Such a
+    # solution is now dropped, saying why.
+    result = plan(
+        scene_problem("p1_table", seed=2), "ompl:AORRTC", Budget(time=30, max_samples=500), seed=2
+    )
+    assert result.status is PlanStatus.TIMED_OUT, result.status
+    assert "did not run from the start to a goal" in result.message
+    assert result.path is None and result.cost_trace == []
+    # A well-formed run of the same planner still returns its path, from the start.
+    problem = scene_problem("p1_table")
+    good = plan(problem, "ompl:AORRTC", Budget(time=30, max_samples=3000), seed=0)
+    assert good.status is PlanStatus.SUCCESS, good.message
+    assert good.raw_path is not None
+    assert np.allclose(good.raw_path.waypoints[0], problem.start)

@@ -317,6 +317,8 @@ class _OMPLRun:
         self.counters = Counters()
         self.trace: list[CostPoint] = []
         self.best = math.inf
+        #: Whether OMPL's final solution was dropped for not joining the start to a goal.
+        self.malformed = False
         self.stopped_by: StopReason = "time"
         self.stop = StopRequest()  #: set by Ctrl-C / SIGTERM while OMPL runs
         self.observed = self.started
@@ -442,6 +444,21 @@ class _OMPLRun:
             CostPoint(time=now - self.started, cost=cost, samples=self.counters.samples)
         )
 
+    def _solution(self) -> np.ndarray | None:
+        """OMPL's current solution path as scaled states (k, dof), from the start to a goal;
+        None if it has none, or if its path does not join the start to a goal."""
+        if not self.pdef.hasExactSolution():
+            return None
+        solution = self.pdef.getSolutionPath()
+        dof = self.space.dof
+        ys = np.array(
+            [[solution.getState(k)[i] for i in range(dof)] for k in range(solution.getStateCount())]
+        ).reshape(-1, dof)
+        ends = solution_ends(self.space.unscaled(ys), self.problem.start, np.array(self.goals))
+        if ends is None:
+            return None
+        return ys[::-1] if ends == "reversed" else ys
+
     def _observe(self, now: float) -> None:
         assert self.observer is not None
         self.observer(
@@ -482,17 +499,11 @@ class _OMPLRun:
         end = perf_counter()
         path = None
         cost = None
-        if self.pdef.hasExactSolution():
-            solution = self.pdef.getSolutionPath()
-            dof = self.space.dof
-            ys = np.array(
-                [
-                    [solution.getState(k)[i] for i in range(dof)]
-                    for k in range(solution.getStateCount())
-                ]
-            )
+        ys = self._solution()
+        self.malformed = ys is None and self.pdef.hasExactSolution()
+        if ys is not None:
             waypoints = self.space.path(ys)
-            waypoints[0] = self.problem.start  # exact, not a scaled round trip
+            waypoints[0] = self.problem.start  # exact, not a scaled round trip (ends checked)
             ends = np.array(self.goals)
             gaps = distance(ends, waypoints[-1], self.problem.weights, self.problem.wraps)
             waypoints[-1] = ends[int(np.argmin(gaps))]
@@ -511,6 +522,14 @@ class _OMPLRun:
         c.goals = len(self.goals)
         c.time_bookkeeping = max(0.0, c.time_total - c.time_collision - c.time_setup)
         found = path is not None
+        message = "" if found else "no path found within the budget"
+        if self.malformed:
+            # OMPL 2.0's AORRTC can end with a solution that does not start at the start (seen:
+            # goal -> x -> goal); it is never handed out, nor joined to the start unchecked.
+            message = (
+                f"{self.planner.name}'s solution did not run from the start to a goal (an OMPL "
+                "bug) and was dropped: no valid path within the budget"
+            )
         return PlanResult(
             scene=self.problem.name,
             robot=self.problem.robot.name,
@@ -519,7 +538,7 @@ class _OMPLRun:
             seed=self.seed,
             budget=self.budget,
             status=PlanStatus.SUCCESS if found else PlanStatus.TIMED_OUT,
-            message="" if found else "no path found within the budget",
+            message=message,
             initial_solution_time=self.trace[0].time if found else None,
             final_cost=cost,
             cost_trace=self.trace if found else [],
@@ -530,6 +549,27 @@ class _OMPLRun:
             verification_resolution=self.params.resolution / VERIFY_FACTOR if found else None,
             stopped_by=self.stopped_by,
         )
+
+
+def solution_ends(
+    qs: np.ndarray, start: np.ndarray, goals: np.ndarray, tolerance: float = 1e-6
+) -> str | None:
+    """Whether an OMPL path's states ``qs`` (k, dof) run from ``start`` to one of ``goals``:
+    "forward", "reversed" (from a goal to the start), or None (any other path: a planner
+    that reports one has a bug, and the segment from the start to its first state was never
+    checked). States match to ``tolerance`` in every coordinate (OMPL's scaled round trip
+    is exact to about 1e-15)."""
+
+    def same(a: np.ndarray, b: np.ndarray) -> bool:
+        return bool(np.max(np.abs(a - b)) <= tolerance)
+
+    if len(qs) < 2:
+        return None
+    if same(qs[0], start) and any(same(qs[-1], g) for g in goals):
+        return "forward"
+    if same(qs[-1], start) and any(same(qs[0], g) for g in goals):
+        return "reversed"
+    return None
 
 
 class _OMPLSimplification:
