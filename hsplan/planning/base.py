@@ -63,6 +63,11 @@ class EngineParams(PlannerParams):
         default="incremental",
         description="Graph search: incremental LPA* repairs the last search; astar starts over.",
     )
+    informed: bool = Field(
+        default=False,
+        description="After the first solution, sample only states that can lie on a cheaper "
+        "path (the informed set of the Eq. 3 metric with wrap-around).",
+    )
 
 
 class LazyPRMParams(EngineParams):

@@ -49,6 +49,7 @@ class CoupledPlanner(Planner):
             resolution=params.resolution,
             batch=params.batch,
             search=params.search,
+            informed=params.informed,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
         )
         outcome = engine.run(budget, rng, started=started, observer=observer)

@@ -151,6 +151,7 @@ class _StagedRun:
             resolution=params.resolution,
             batch=params.batch,
             search=params.search,
+            informed=params.informed,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
         )
         offset = now - self.started

@@ -145,6 +145,7 @@ class HarmoniousPlanner(Planner):
             resolution=params.resolution,
             batch=params.batch,
             search=params.search,
+            informed=params.informed,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
             start_tag=int(sampler.tags(problem.start[None])[0]),
         )

@@ -28,6 +28,7 @@ from hsplan.interrupt import stop_on_signals
 from hsplan.planning import edges, graph, lpastar, nn
 from hsplan.planning.arrays import GrowingArray
 from hsplan.planning.graph import Components, Roadmap
+from hsplan.planning.informed import InformedSampler
 from hsplan.planning.lpastar import IncrementalSearch
 from hsplan.planning.parts import Connector, GoalSource, Sampler
 from hsplan.planning.result import Budget, CostPoint, Counters, Observer, Progress, StopReason
@@ -113,6 +114,7 @@ class LazyPRMStar:
         edge_filter: EdgeFilter | None = None,
         start_tag: int = 0,
         goal_tag: int = 1,
+        informed: bool = False,
     ) -> None:
         if search not in ("incremental", "astar"):
             raise ValueError(f"search must be 'incremental' or 'astar', not {search!r}")
@@ -123,7 +125,9 @@ class LazyPRMStar:
         self.start = np.asarray(start, dtype=float)
         self.weights = np.asarray(weights, dtype=float)
         self.wraps = np.asarray(wraps, dtype=bool)
-        self.sampler = sampler
+        #: Informed sampling after the first solution (:mod:`hsplan.planning.informed`).
+        self.informed = InformedSampler(sampler, start, weights, wraps) if informed else None
+        self.sampler: Sampler = self.informed if self.informed is not None else sampler
         self.connector = connector
         self.goal_source = goals
         self.resolution = resolution
@@ -214,6 +218,8 @@ class LazyPRMStar:
             h[:] = to_new if not self.goal_ids else np.minimum(h, to_new)
             self.goal_ids.append(v)
             self.counters.goals = len(self.goal_ids)
+            if self.informed is not None and np.isfinite(self.informed.cost):
+                self.informed.update(self.informed.cost, self.states[self.goal_ids])
             if self.incremental:  # the heuristic changed everywhere: restart the search
                 self.lpa.set_goals(np.array(self.goal_ids), h)
 
@@ -388,6 +394,8 @@ class LazyPRMStar:
                         search_work = self._expansions() - before
                         if found is not None and found[1] < best_cost:
                             best_path, best_cost = found
+                            if self.informed is not None:
+                                self.informed.update(best_cost, self.states[self.goal_ids])
                             now = perf_counter() - t0
                             if initial_time is None:
                                 initial_time = now
