@@ -116,7 +116,9 @@ def test_peer_parameters_reach_ompl_and_are_validated() -> None:
     assert default.ompl_planner.getGoalBias() == pytest.approx(0.05)  # OMPL's own default
     with pytest.raises(ConfigError, match="goal_bias"):
         make_planner("ompl:RRTstar", {"goal_bias": 2})
-    with pytest.raises(ConfigError, match="valid choices: goals, max_goals, range, resolution"):
+    with pytest.raises(
+        ConfigError, match="valid choices: fine_motions, goals, max_goals, range, resolution"
+    ):
         make_planner("ompl:RRTConnect", {"rewire_factor": 1.0})
 
 
@@ -196,3 +198,19 @@ def test_aorrtc_never_hands_out_a_path_it_did_not_join_to_the_start() -> None:
     assert good.status is PlanStatus.SUCCESS, good.message
     assert good.raw_path is not None
     assert np.allclose(good.raw_path.waypoints[0], problem.start)
+
+
+def test_peer_motions_are_checked_at_the_recheck_resolution() -> None:
+    # AORRTC shortcuts its own solutions (OMPL's PathSimplifier); on problem 5 at this cap a
+    # shortcut is free at the edge resolution and collides at a quarter of it. hsplan's
+    # engine confirms its solution edges at that finer resolution; OMPL's planners cannot,
+    # so their motions are checked at it (fine_motions, the default).
+    problem = scene_problem("p5_bad_posture")
+    budget = Budget(time=60, max_samples=3000)
+    fine = plan(problem, "ompl:AORRTC", budget, seed=0, simplify=None)
+    assert fine.status is PlanStatus.SUCCESS, fine.message
+    coarse = plan(
+        problem, "ompl:AORRTC", budget, seed=0, simplify=None, overrides={"fine_motions": False}
+    )
+    assert coarse.status is PlanStatus.INVALID_PATH, coarse.status
+    assert fine.counters.edge_states > 2 * coarse.counters.edge_states

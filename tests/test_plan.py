@@ -140,7 +140,7 @@ def test_plan_start_in_collision_exit_2_with_status(tmp_path: Path) -> None:
         (["--planner", "nope"], "unknown planner 'nope'; valid choices: coupled"),
         (
             ["--set", "bogus=1"],
-            "unknown coupled planner parameter 'bogus'; valid choices: batch, floor_filter, goals, k_rrg, max_edge, max_goals, resolution, rho_goal, search",
+            "unknown coupled planner parameter 'bogus'; valid choices: batch, floor_filter, goals, informed, k_rrg, max_edge, max_goals, resolution, rho_goal, search",
         ),
         (["--set", "resolution=-1"], "resolution: Input should be greater than or equal to 0.0001"),
         (["--set", "resolution"], "--set expects KEY=VALUE"),
