@@ -140,14 +140,15 @@ def occupancy_grid(
     grid = FloorGrid(np.zeros((nx, ny), dtype=bool), float(x_lo), float(y_lo), float(resolution))
     # Boxes aligned with the world axes (walls, a map's cells) are rectangles on the floor:
     # marked all at once, as the voxels of an octree are; the others one by one.
-    aligned = [s for s in shapes if s.kind == "box" and s.voxels is None and _axis_aligned(s)]
+    is_aligned = [s.kind == "box" and s.voxels is None and _axis_aligned(s) for s in shapes]
+    aligned = [s for s, a in zip(shapes, is_aligned, strict=True) if a]
     if aligned:
         lower = np.array([s.pose[:3, 3] + s.center - s.half for s in aligned])
         upper = np.array([s.pose[:3, 3] + s.center + s.half for s in aligned])
         inside = (lower[:, 2] <= z_hi) & (upper[:, 2] >= z_lo)
         _mark_boxes(grid, lower[inside, :2], upper[inside, :2])
-    for shape in shapes:
-        if not (shape.kind == "box" and shape.voxels is None and _axis_aligned(shape)):
+    for shape, a in zip(shapes, is_aligned, strict=True):
+        if not a:
             _rasterise(grid, shape, float(z_lo), float(z_hi))
     return grid
 

@@ -19,6 +19,7 @@ from numba import njit
 
 from hsplan.robot.model import RobotModel
 from hsplan.world.collision import CollisionChecker
+from hsplan.world.shapes import box_gap2
 from hsplan.world.spheres import cover_geometry, group_spheres
 
 #: Radius [m] of the coarse spheres grouping a model's fine spheres (measured fastest on the
@@ -128,14 +129,7 @@ def _placed_gap2(
     ``local`` (3,) of a model placed at base (x, y) with heading cosine / sine (c, s)."""
     dx = x + c * local[0] - s * local[1] - origin[o, 0]
     dy = y + s * local[0] + c * local[1] - origin[o, 1]
-    dz = local[2] - origin[o, 2]
-    total = 0.0
-    for i in range(3):
-        along = rot_t[o, i, 0] * dx + rot_t[o, i, 1] * dy + rot_t[o, i, 2] * dz
-        excess = abs(along) - half[o, i]
-        if excess > 0.0:
-            total += excess * excess
-    return total
+    return box_gap2(rot_t, half, o, dx, dy, local[2] - origin[o, 2])
 
 
 @njit(cache=True)

@@ -353,6 +353,20 @@ _WINDOW_CELLS = 4_000_000
 
 
 @njit(cache=True)
+def box_gap2(rot_t, half, o, dx, dy, dz):
+    """Squared distance from the offset (dx, dy, dz) = point - origin of box ``o`` to that
+    box (half extents ``half[o]`` in the frame ``rot_t[o]`` = R^T): the compiled kernels'
+    form of :meth:`ShapeField.distances_to` before its rounding ``rho``."""
+    sq = 0.0
+    for a in range(3):
+        along = rot_t[o, a, 0] * dx + rot_t[o, a, 1] * dy + rot_t[o, a, 2] * dz
+        excess = abs(along) - half[o, a]
+        if excess > 0.0:
+            sq += excess * excess
+    return sq
+
+
+@njit(cache=True)
 def _reach_rows(origin, rot_t, half, rho, lo, hi, nx, ny, x0, y0, cell, height, slack):
     """The compressed rows of a :class:`ReachGrid`: per cell (row-major, then the outside
     row), the obstacles whose distance lower bound from the cell's centre at ``height`` is
@@ -369,13 +383,7 @@ def _reach_rows(origin, rot_t, half, rho, lo, hi, nx, ny, x0, y0, cell, height, 
             dx = x0 + cell * (i + 0.5) - origin[o, 0]
             for j in range(lo[o, 1], hi[o, 1]):
                 dy = y0 + cell * (j + 0.5) - origin[o, 1]
-                dz = height - origin[o, 2]
-                sq = 0.0
-                for a in range(3):
-                    along = rot_t[o, a, 0] * dx + rot_t[o, a, 1] * dy + rot_t[o, a, 2] * dz
-                    excess = abs(along) - half[o, a]
-                    if excess > 0.0:
-                        sq += excess * excess
+                sq = box_gap2(rot_t, half, o, dx, dy, height - origin[o, 2])
                 if np.sqrt(sq) - rho[o] <= slack:
                     cells[kept] = i * ny + j
                     owner[kept] = o
