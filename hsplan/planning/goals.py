@@ -20,12 +20,15 @@ from hsplan.regions.reachability import ReachabilityMap, load_or_build
 
 
 class MultiGoal:
-    """The first goal up front; more drawn during planning at ``rho_goal`` (Sec. IV-D)."""
+    """The first goal up front; more drawn during planning at ``rho_goal`` (Sec. IV-D).
+
+    ``inverse`` may be None until the target's inverse reachability is known (the harmonious
+    planner sets it when it identifies its regions); no goal is drawn before."""
 
     def __init__(
         self,
         problem: Problem,
-        inverse: InverseReachability,
+        inverse: InverseReachability | None,
         reach: ReachabilityMap,
         *,
         rho_goal: float = 0.01,
@@ -44,7 +47,7 @@ class MultiGoal:
         return [self.problem.goal]
 
     def draw(self, rng: np.random.Generator) -> np.ndarray | None:
-        if self.found >= self.max_goals:
+        if self.found >= self.max_goals or self.inverse is None:
             return None
         self.attempts += 1
         problem = self.problem
@@ -63,6 +66,8 @@ class MultiGoal:
 
     @property
     def probability(self) -> float:
+        if self.inverse is None:
+            return 0.0
         return self.rho_goal if self.found < self.max_goals else 0.0
 
 

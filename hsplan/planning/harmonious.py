@@ -6,6 +6,11 @@ regions of :mod:`hsplan.regions`. Region identification (inverse reachability, G
 passages) runs on the planner's clock, as in the paper: the budget and every reported time
 include it, and the result reports it separately (``counters.time_regions``). A regions file
 from ``hsplan regions SCENE --out`` may be given (``regions=FILE``) to skip that step.
+
+Unlike the paper, the planner first draws a prelude of ``prelude`` uniform samples (one batch)
+and identifies the regions only after it (:class:`PreludeSampler`): in open rooms that batch
+already holds a path, found before identification would have ended; elsewhere the regions
+arrive one batch later and re-tag the prelude's vertices. ``prelude=0`` is the paper's order.
 """
 
 from __future__ import annotations
@@ -19,14 +24,21 @@ from pydantic import Field
 
 from hsplan.errors import ConfigError
 from hsplan.planning.base import LazyPRMParams, Planner, result_from_outcome
-from hsplan.planning.goals import goal_source
-from hsplan.planning.harmonious_parts import TAG_MANIPULATION, HarmoniousSampler, make_connector
+from hsplan.planning.goals import MultiGoal
+from hsplan.planning.harmonious_parts import (
+    TAG_BASE,
+    TAG_MANIPULATION,
+    HarmoniousSampler,
+    PreludeSampler,
+    RegionConnector,
+    make_connector,
+)
 from hsplan.planning.lazyprm import LazyPRMStar, warm_up
-from hsplan.planning.parts import k_rrg_default
+from hsplan.planning.parts import SingleGoal, k_rrg_default
 from hsplan.planning.result import Budget, Observer, PlanResult, RegionStats
 from hsplan.problem import Problem
 from hsplan.regions.inverse import InverseReachability
-from hsplan.regions.reachability import load_or_build
+from hsplan.regions.reachability import ReachabilityMap, load_or_build
 from hsplan.regions.regions import (
     FloorCell,
     GridCell,
@@ -63,6 +75,13 @@ class HarmoniousParams(LazyPRMParams):
     regions: str | None = Field(
         default=None, description="A regions file (hsplan regions --out) instead of computing."
     )
+    prelude: int = Field(
+        default=32,
+        ge=0,
+        le=1_000_000,
+        description="Samples drawn uniformly before the regions are identified (0: identify "
+        "them first, as the paper; a regions file skips the prelude).",
+    )
     region_resolution: GridCell = Field(
         default=_REGIONS.resolution, description="Base grid cell [m]."
     )
@@ -98,72 +117,117 @@ class HarmoniousPlanner(Planner):
         started = perf_counter()
         # R_b samples all hold the arm at q_pre: decide its self collisions once.
         problem.checker.remember_arm(problem.predefined)
-        reach, _, _ = load_or_build(problem.robot)
-        if params.regions is not None:
-            regions = _regions_file(Path(params.regions), problem, params)
-            inverse = InverseReachability(
-                regions.grid, regions.scores, np.zeros(regions.grid.shape, dtype=bool)
-            )
-        else:
-            regions = compute_regions(
-                problem,
-                reach,
-                RegionParams(
-                    resolution=params.region_resolution,
-                    theta_resolution=params.region_theta_resolution,
-                    floor_resolution=params.region_floor_resolution,
-                    probes=params.region_probes,
-                    headings=params.region_headings,
-                    seed=seed,
-                ),
-            )
-            assert regions.inverse is not None
-            inverse = regions.inverse
-        time_regions = perf_counter() - started
-        sampler = HarmoniousSampler(
-            regions.grid,
-            regions.manipulation,
-            problem.lower,
-            problem.upper,
-            problem.weights,
-            problem.wraps,
-            problem.predefined,
-            rho_sample=params.rho_sample,
-            volume_scale=params.volume_scale,
-        )
-        k_rrg = params.k_rrg if params.k_rrg is not None else k_rrg_default(problem.robot.dof)
         rng = np.random.default_rng(seed)
-        goals = goal_source(problem, params, rng, inverse, reach)
+        k_rrg = params.k_rrg if params.k_rrg is not None else k_rrg_default(problem.robot.dof)
+        connector = make_connector(
+            params.knn, problem.weights, problem.wraps, k_rrg, params.max_edge
+        )
+        reach, _, _ = load_or_build(problem.robot)
+        goals = (
+            SingleGoal(problem.goal)
+            if params.goals == "single"
+            else MultiGoal(
+                problem, None, reach, rho_goal=params.rho_goal, max_goals=params.max_goals
+            )
+        )
+        found: dict[str, ManipulationRegions | HarmoniousSampler | float] = {}
+
+        def identify() -> HarmoniousSampler:
+            """The regions and the harmonious sampler: at once with a regions file, else after
+            the prelude (on the clock either way)."""
+            t0 = perf_counter()
+            regions, inverse = _identify(problem, params, reach, seed)
+            sampler = HarmoniousSampler(
+                regions.grid,
+                regions.manipulation,
+                problem.lower,
+                problem.upper,
+                problem.weights,
+                problem.wraps,
+                problem.predefined,
+                rho_sample=params.rho_sample,
+                volume_scale=params.volume_scale,
+            )
+            if isinstance(goals, MultiGoal):
+                goals.inverse = inverse
+            if len(engine.states):  # the prelude's vertices, by the regions of their cells
+                tags = engine.retag(sampler.tags(engine.states))
+                if isinstance(connector, RegionConnector):
+                    connector.retag(tags)
+            found.update(regions=regions, sampler=sampler, time=perf_counter() - t0)
+            return sampler
+
+        prelude = params.prelude if params.regions is None else 0
+        staged = PreludeSampler(problem.lower, problem.upper, problem.wraps, prelude, identify)
         engine = LazyPRMStar(
             problem.checker,
             problem.start,
             problem.weights,
             problem.wraps,
-            sampler,
-            make_connector(params.knn, problem.weights, problem.wraps, k_rrg, params.max_edge),
+            staged,
+            connector,
             goals,
             resolution=params.resolution,
             batch=params.batch,
             search=params.search,
             informed=params.informed,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
-            start_tag=int(sampler.tags(problem.start[None])[0]),
+            start_tag=TAG_BASE,
         )
+        if prelude == 0:
+            staged.inner = identify()
+            engine.start_tag = int(staged.inner.tags(problem.start[None])[0])
         outcome = engine.run(budget, rng, started=started, observer=observer)
-        outcome.counters.time_regions = time_regions
         tags = outcome.vertex_tags
         in_m = int((tags == TAG_MANIPULATION).sum()) if tags is not None else 0
+        regions = found.get("regions")
+        sampler = found.get("sampler")
+        time_regions = float(found.get("time", 0.0))  # type: ignore[arg-type]
+        outcome.counters.time_regions = time_regions
+        if isinstance(regions, ManipulationRegions) and isinstance(sampler, HarmoniousSampler):
+            source = str(params.regions) if params.regions is not None else "computed"
+            m_cells, all_cells = int(regions.manipulation.sum()), regions.manipulation.size
+            mass = sampler.manipulation_mass
+        else:
+            source, m_cells, all_cells, mass = "not needed (solved in the prelude)", 0, 0, 0.0
         stats = RegionStats(
-            source=str(params.regions) if params.regions is not None else "computed",
+            source=source,
             time=time_regions,
-            manipulation_cells=int(regions.manipulation.sum()),
-            base_cells=int(regions.manipulation.size - regions.manipulation.sum()),
-            manipulation_mass=sampler.manipulation_mass,
+            manipulation_cells=m_cells,
+            base_cells=all_cells - m_cells,
+            manipulation_mass=mass,
             vertices_manipulation=in_m,
             vertices_base=(len(tags) - in_m) if tags is not None else 0,
         )
         result = result_from_outcome(self, problem, budget, seed, outcome, params.resolution)
         return result.model_copy(update={"regions": stats})
+
+
+def _identify(
+    problem: Problem, params: HarmoniousParams, reach: ReachabilityMap, seed: int
+) -> tuple[ManipulationRegions, InverseReachability]:
+    """The manipulation regions and the target's inverse reachability: from the regions file,
+    or identified (inverse reachability, GVG, narrow passages)."""
+    if params.regions is not None:
+        regions = _regions_file(Path(params.regions), problem, params)
+        inverse = InverseReachability(
+            regions.grid, regions.scores, np.zeros(regions.grid.shape, dtype=bool)
+        )
+        return regions, inverse
+    regions = compute_regions(
+        problem,
+        reach,
+        RegionParams(
+            resolution=params.region_resolution,
+            theta_resolution=params.region_theta_resolution,
+            floor_resolution=params.region_floor_resolution,
+            probes=params.region_probes,
+            headings=params.region_headings,
+            seed=seed,
+        ),
+    )
+    assert regions.inverse is not None
+    return regions, regions.inverse
 
 
 def _regions_file(path: Path, problem: Problem, params: HarmoniousParams) -> ManipulationRegions:

@@ -23,10 +23,12 @@ shared with the coupled planner.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from hsplan.planning.nn import NearestNeighbors
-from hsplan.planning.parts import KNearestConnector, k_for
+from hsplan.planning.parts import KNearestConnector, UniformSampler, k_for
 from hsplan.regions.grid import BaseGrid
 from hsplan.robot.metric import wrap_angle
 
@@ -117,6 +119,40 @@ class HarmoniousSampler:
         return qs, self.tags(qs)
 
 
+class PreludeSampler:
+    """Uniform samples until ``prelude`` have been drawn, then the harmonious sampler, which
+    ``build()`` makes when it is first needed (region identification, on the planner's clock).
+
+    Open problems are solved by a uniform batch or two, sooner than the regions can be
+    identified; a problem the prelude does not solve gets the regions right after it. A batch
+    is drawn whole from one sampler. Prelude samples are tagged R_b until ``build`` retags
+    the roadmap.
+    """
+
+    def __init__(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        wraps: np.ndarray,
+        prelude: int,
+        build: Callable[[], HarmoniousSampler],
+    ) -> None:
+        self.uniform = UniformSampler(lower, upper, wraps)
+        self.prelude = prelude
+        self.build = build
+        self.drawn = 0
+        self.inner: HarmoniousSampler | None = None
+
+    def sample(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+        if self.inner is None and self.drawn < self.prelude:
+            self.drawn += n
+            qs, _ = self.uniform.sample(rng, n)
+            return qs, np.full(n, TAG_BASE)
+        if self.inner is None:
+            self.inner = self.build()
+        return self.inner.sample(rng, n)
+
+
 class RegionConnector:
     """Region-specific k-NN (Sec. IV-C) over one k-d tree of all vertices.
 
@@ -134,6 +170,10 @@ class RegionConnector:
         self.k_rrg = k_rrg
         self.radius = np.inf if max_edge is None else float(max_edge)
         self.count = 0
+
+    def retag(self, tags: np.ndarray) -> None:
+        """New region tags for the vertices added so far (once the regions are known)."""
+        self._manipulation[: self.count] = np.asarray(tags)[: self.count] == TAG_MANIPULATION
 
     def add(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> list[np.ndarray]:
         if first_index != self.count:

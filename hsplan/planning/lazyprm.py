@@ -149,6 +149,14 @@ class LazyPRMStar:
         """Configurations of all vertices (n, dof), by vertex index."""
         return self._states.view()
 
+    def retag(self, tags: np.ndarray) -> np.ndarray:
+        """New region tags of every vertex so far but the goals, which keep ``goal_tag`` (the
+        harmonious planner's prelude); the tags now held."""
+        held = np.asarray(tags, dtype=np.int64).copy()
+        held[self.goal_ids] = self.goal_tag
+        self._tags.view()[:, 0] = held
+        return held
+
     # --- building the roadmap ---------------------------------------------------------------
 
     def _add_vertices(self, states: np.ndarray, tags: np.ndarray) -> list[int]:
