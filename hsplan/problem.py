@@ -6,8 +6,8 @@ it raises :class:`~hsplan.errors.HsplanError` subclasses for every kind of bad i
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from time import perf_counter
 from typing import TYPE_CHECKING
@@ -155,6 +155,33 @@ def build_problem(
     return Problem(
         scene, path, robot, checker, lower, upper, start, goal_pose, goal, predefined, resolution
     )
+
+
+def with_arm_posture(
+    problem: Problem, arm: np.ndarray | Sequence[float], *, field: str = "posture"
+) -> Problem:
+    """``problem`` with the arm at ``arm`` both at the start and as q_pre (the paper's
+    Table III: each "random predefined posture" is also the initial one). The goal stays.
+    ``field`` names the value in errors: wrong length, out of bounds, or a colliding start."""
+    robot = problem.robot
+    values = np.asarray(arm, dtype=float)
+    if values.shape != (len(robot.arm_joints),):
+        raise ConfigError(
+            f"field '{field}': {values.size} values, expected {len(robot.arm_joints)} "
+            f"(joints {', '.join(j.name for j in robot.arm_joints)})",
+            source=problem.scene_path,
+        )
+    values = np.where(robot.wraps[3:], wrap_angle(values), values)
+    start = np.concatenate([problem.start[:3], values])
+    _check_bounds(start, robot, problem.lower, problem.upper, problem.scene_path, field)
+    report = problem.checker.report(start)
+    if not report.free:
+        pairs = ", ".join(f"{a} <-> {b}" for a, b in report.pairs[:5])
+        raise StartInCollisionError(
+            f"field '{field}': the start with the arm at this posture collides: {pairs}",
+            source=problem.scene_path,
+        )
+    return replace(problem, start=start, predefined=values)
 
 
 def _start_configuration(

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -433,3 +434,120 @@ def test_bundled_bench_files_validate() -> None:
         spec = load_bench(ROOT / "configs" / "benchmarks" / f"{name}.yaml")
         check_spec(spec)
         assert spec.trials == 50 and spec.time == 100
+
+
+def test_bundled_table3_records_the_seeded_posture_draw() -> None:
+    """configs/benchmarks/table3.yaml holds exactly what scripts/draw_table3_postures.py
+    draws with its recorded seed, and every posture is a collision-free start."""
+    import importlib.util
+
+    from hsplan.bench.bench import check_spec
+    from hsplan.bench.spec import load_bench
+
+    path = ROOT / "configs" / "benchmarks" / "table3.yaml"
+    spec = load_bench(path)
+    check_spec(spec)  # also loads each posture's start and checks it
+    script = importlib.util.spec_from_file_location(
+        "draw_table3_postures", ROOT / "scripts" / "draw_table3_postures.py"
+    )
+    assert script is not None and script.loader is not None
+    module = importlib.util.module_from_spec(script)
+    script.loader.exec_module(module)
+    assert module.render(0, module.draw(0)) == path.read_text()
+    assert [len(p) for p in spec.postures.values()] == [5, 5, 5]
+    assert {Path(s).stem for s in spec.postures} == {
+        "p1_table",
+        "p4_shelf_obstacles",
+        "p6_narrow_passage",
+    }
+
+
+def test_postures_cycle_over_trials_and_become_start_and_q_pre() -> None:
+    from hsplan.bench.runner import tasks
+    from hsplan.problem import load_problem, with_arm_posture
+
+    arms = [[0.0] * 7, [0.1] * 7]
+    spec = _spec(trials=5, postures={"p1_table": arms})
+    todo = tasks(spec, {"p1_table": str(ROOT / "scenes" / "p1_table.yaml")}, set())
+    assert [t.posture for t in todo if t.label == "coupled"] == [0, 1, 0, 1, 0]
+    assert {t.arm for t in todo if t.posture == 1} == {tuple(arms[1])}
+    problem = load_problem(ROOT / "scenes" / "p1_table.yaml")
+    tucked = problem.start.copy()
+    changed = with_arm_posture(problem, [0.2, 0.3, 0.0, -0.5, 0.0, -0.4, 0.0])
+    assert np.allclose(changed.start[3:], [0.2, 0.3, 0.0, -0.5, 0.0, -0.4, 0.0])
+    assert np.allclose(changed.predefined, changed.start[3:])
+    assert np.allclose(changed.start[:3], tucked[:3]) and np.allclose(changed.goal, problem.goal)
+    assert np.allclose(problem.start, tucked)  # the loaded problem is left alone
+    record = run_one(_task(posture=1, arm=(0.2, 0.3, 0.0, -0.5, 0.0, -0.4, 0.0)))
+    assert record["status"] == "SUCCESS" and record["posture"] == 1, record.get("message")
+
+
+@pytest.mark.parametrize(
+    ("postures", "message"),
+    [
+        ({"p2_table_obstacles": [[0.0] * 7]}, "postures: scene 'p2_table_obstacles' is not in"),
+        ({"p1_table": []}, "has no posture"),
+    ],
+)
+def test_postures_are_validated_with_the_bench(postures: Any, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        _spec(postures=postures)
+
+
+@pytest.mark.parametrize(
+    ("arm", "message"),
+    [
+        ([0.0] * 6, r"field 'postures.p1_table\[0\]': 6 values, expected 7"),
+        ([0.0, 9.0, 0, 0, 0, 0, 0], r"postures.p1_table\[0\]'.*outside its bounds"),
+        # The gripper folded back into the head.
+        ([0.2, -0.4, 0.0, -1.9, -0.7, -1.4, 1.1], r"postures.p1_table\[0\]'.*collides"),
+    ],
+)
+def test_a_bad_posture_is_refused_before_any_run(arm: list[float], message: str) -> None:
+    from hsplan.bench.bench import check_spec
+    from hsplan.errors import HsplanError
+
+    with pytest.raises(HsplanError, match=message):
+        check_spec(_spec(postures={"p1_table": [arm]}))
+
+
+def test_table3_claims_hold_or_name_the_posture_that_breaks_them() -> None:
+    from hsplan.bench.claims import check_claims
+
+    spec = _spec(
+        entries=[
+            {"label": "D", "planner": "decoupled"},
+            {"label": "C", "planner": "coupled"},
+            {"label": "H", "planner": "harmonious"},
+        ],
+        trials=4,
+        postures={"p1_table": [[0.0] * 7, [0.1] * 7]},
+    )
+
+    def runs(h_cost_posture_1: float) -> list[dict[str, Any]]:
+        out = []
+        for trial in range(4):
+            posture = trial % 2
+            for label, (t, c) in {"D": (3.0, 8.0), "C": (2.0, 9.0), "H": (1.0, 6.0)}.items():
+                cost = h_cost_posture_1 if label == "H" and posture == 1 else c
+                out.append(
+                    _record(
+                        "p1_table",
+                        label,
+                        trial,
+                        posture=posture,
+                        initial_solution_time=t,
+                        raw_cost=cost,
+                    )
+                )
+        return out
+
+    def table3(records: list[dict[str, Any]]) -> list[Any]:
+        return [c for c in check_claims(spec, records) if "Table III" in c.text]
+
+    sooner, shorter = table3(runs(6.0))
+    assert sooner.held and shorter.held and "ahead with every one" in shorter.numbers
+    sooner, shorter = table3(runs(8.5))
+    assert sooner.held and shorter.held is False
+    assert "p1_table posture 1: 8.50, not ahead of D 8.00" in shorter.numbers
+    assert "C" not in shorter.numbers.split("not ahead of")[1]

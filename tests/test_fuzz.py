@@ -1,6 +1,7 @@
 """Fuzzing the inputs (hypothesis): mutated scene and robot documents, scenes with an
 occupancy map and a point cloud (their fields, the map's YAML, swapped files), damaged YAML text,
-mutated and damaged result files (as `export` reads them) and command lines, run in-process
+mutated and damaged result files (as `export` reads them), bench files with arm postures
+(checked as ``hsplan bench`` checks them before any run) and command lines, run in-process
 through the CLI's own entry point.
 
 Every input must end with exit code 0, 1 or 2, never a traceback, and an error must name the
@@ -43,6 +44,7 @@ TEXT_DOCS = round(220 * SCALE)
 COMMAND_LINES = round(120 * SCALE)
 RESULT_DOCS = round(200 * SCALE)
 WORLD_DOCS = round(120 * SCALE)
+BENCH_DOCS = round(60 * SCALE)
 #: Base scenes: small rooms (the house takes longer to load when a mutant stays valid).
 BASES = ["p1_table", "p3_shelf", "p5_bad_posture", "p6_narrow_passage"]
 ROBOT = ROOT / "configs" / "robots" / "pr2_right_arm.yaml"
@@ -384,6 +386,36 @@ def test_command_lines(data: st.DataObject, workdir: Path) -> None:
     options = [a for a in args if a.startswith("-")]
     arguments = ("SCENE", "SCENES", "TARGET", "DIR", "KIND", "Usage:", "No such command")
     _check(result, *options, *args[1:], *arguments)
+
+
+#: A bench with postures (Table III's form) on the quickest scene.
+BENCH_DOC: dict[str, Any] = {
+    "name": "fuzz",
+    "scenes": ["p1_table"],
+    "entries": [{"label": "C", "planner": "coupled", "set": {"goals": "single"}}],
+    "trials": 2,
+    "time": 1.0,
+    "postures": {"p1_table": [[-0.375, -0.006, -3.707, -2.283, 1.968, -0.183, 0.670]]},
+}
+
+
+@settings(max_examples=BENCH_DOCS)
+@given(data=st.data())
+def test_mutated_bench_documents(data: st.DataObject, workdir: Path) -> None:
+    """Reading a bench file and checking it (every scene, entry and posture) before any run:
+    a bad one is an HsplanError naming the file or the field, nothing else escapes."""
+    from hsplan.bench.bench import check_spec, spec_from_options
+    from hsplan.errors import HsplanError
+
+    doc = data.draw(mutants([BENCH_DOC]))
+    path = workdir / "bench.yaml"
+    path.write_text(_dump(doc), encoding="utf-8")
+    TRIED["bench documents"] += 1
+    try:
+        check_spec(spec_from_options([str(path)], None, None, None, None))
+    except HsplanError as exc:
+        said = str(exc)
+        assert any(n in said for n in ("bench.yaml", "postures", "entry", "scene")), said
 
 
 def test_enough_inputs_were_tried() -> None:

@@ -146,6 +146,12 @@ def check_spec(spec: BenchSpec) -> dict[str, str]:
                 f"entry '{entry.label}': planner '{entry.planner}' is unavailable: {reason}"
             )
         resolve_params(entry.planner, entry.set)
+    for ref, postures in spec.postures.items():
+        from hsplan.problem import load_problem, with_arm_posture
+
+        problem = load_problem(files[ref], seed=spec.seed)
+        for i, arm in enumerate(postures):
+            with_arm_posture(problem, arm, field=f"postures.{ref}[{i}]")
     return files
 
 

@@ -6,6 +6,8 @@ ablation overrides (the multi-goal one where there are several), ``decoupled``, 
 Problems are recognised by the scene names of the bundled six (``p1_...`` to ``p6_...``).
 A claim compares medians over the trials; an unsolved run counts as infinitely slow and
 costly. Costs are the planners' own (``raw_cost``), before simplification, as in the paper. A claim whose entries or scenes are not in the bench is reported as not tested.
+A bench with ``postures`` (Table III) also gets the claims that harmonious is faster and
+shorter than decoupled and coupled with every posture, each posture's medians over its trials.
 """
 
 from __future__ import annotations
@@ -121,7 +123,50 @@ def check_claims(spec: BenchSpec, records: list[dict[str, Any]]) -> list[Claim]:
         ),
     ]
     claims += _ablation(spec, records, problems.get(4))
+    if spec.postures:
+        others = [e for e in (decoupled, coupled) if e is not None]
+        claims += [
+            _every_posture(spec, records, ours, others, "initial_solution_time", "sooner"),
+            _every_posture(spec, records, ours, others, "raw_cost", "at a lower final cost"),
+        ]
     return claims
+
+
+def _every_posture(
+    spec: BenchSpec,
+    records: list[dict[str, Any]],
+    ours: Entry | None,
+    others: list[Entry],
+    key: str,
+    how: str,
+) -> Claim:
+    """Table III: with each posture of each scene, harmonious's median beats every other's."""
+    names = " and ".join(e.planner for e in others) or "the baselines"
+    text = f"harmonious solves {how} than {names} with every predefined posture (Table III)"
+    if ours is None or not others:
+        return Claim(text, None, "the bench lacks harmonious, decoupled or coupled")
+    parts, held = [], True
+    for scene, postures in spec.postures.items():
+        for i in range(len(postures)):
+            runs = [r for r in records if r["scene"] == scene and r.get("posture") == i]
+            a = _stat(runs, scene, ours.label, key)
+            losses = [e.label for e in others if not _beats(a, _stat(runs, scene, e.label, key))]
+            held &= not losses
+            if losses:
+                parts.append(
+                    f"{Path(scene).stem} posture {i}: {_fmt(a)}, not ahead of "
+                    + ", ".join(
+                        f"{label} {_fmt(_stat(runs, scene, label, key))}" for label in losses
+                    )
+                )
+    count = sum(len(p) for p in spec.postures.values())
+    numbers = f"median {key.replace('_', ' ')} per posture, {count} postures: "
+    return Claim(text, held, numbers + ("; ".join(parts) if parts else "ahead with every one"))
+
+
+def _beats(a: float, b: float) -> bool:
+    """Lower, or solved where the other is not."""
+    return a < b or (not math.isfinite(b) and math.isfinite(a))
 
 
 def _compare(
@@ -141,7 +186,7 @@ def _compare(
     for scene in scenes:
         a = _stat(records, scene, ours.label, key)
         b = _stat(records, scene, other.label, key)
-        won = a < b or (not math.isfinite(b) and math.isfinite(a))
+        won = _beats(a, b)
         held &= won
         parts.append(f"{Path(scene).stem} {_fmt(a)} vs {_fmt(b)}{'' if won else ' (no)'}")
     return Claim(

@@ -67,6 +67,8 @@ class RunTask:
     raw: bool = False  #: no simplification
     simplify_time: float = DEFAULT_SIMPLIFY_TIME  #: [s]
     trajectory: bool = True  #: time the path
+    posture: int | None = None  #: index into ``arm`` / the bench's postures of the scene
+    arm: tuple[float, ...] | None = None  #: start arm and q_pre (None: the scene's)
 
     @property
     def key(self) -> RunKey:
@@ -86,6 +88,7 @@ def tasks(spec: BenchSpec, scene_files: dict[str, str], skip: set[RunKey]) -> li
         if key in skip:
             continue
         entry = spec.entry(key.label)
+        posture = spec.posture(key)
         out.append(
             RunTask(
                 scene=key.scene,
@@ -101,6 +104,8 @@ def tasks(spec: BenchSpec, scene_files: dict[str, str], skip: set[RunKey]) -> li
                 raw=spec.raw,
                 simplify_time=spec.simplify_time,
                 trajectory=spec.trajectory,
+                posture=posture,
+                arm=None if posture is None else tuple(spec.postures[key.scene][posture]),
             )
         )
     return out
@@ -126,6 +131,10 @@ def run_one(task: RunTask, started: Callable[[], None] | None = None) -> dict[st
         if cached not in _PROBLEMS:
             _PROBLEMS[cached] = load_problem(task.scene_file, seed=task.goal_seed)
         problem = _PROBLEMS[cached]
+        if task.arm is not None:
+            from hsplan.problem import with_arm_posture
+
+            problem = with_arm_posture(problem, task.arm, field=f"postures[{task.posture}]")
         _warm_up()
         if started is not None:
             started()
@@ -191,6 +200,7 @@ def _identity(task: RunTask) -> dict[str, Any]:
         "planner": task.planner,
         "set": task.overrides,
         "trial": task.trial,
+        "posture": task.posture,
         "seed": task.seed,
         "goal_seed": task.goal_seed,
         "budget": {"time": task.time, "max_samples": task.max_samples},

@@ -4,7 +4,9 @@ A bench is either a YAML file validated into :class:`BenchSpec` or the same thin
 command-line options. Every run is one (scene, entry, trial); its planner seed is derived
 from the base seed, the scene, the entry's label and the trial (:func:`run_seed`), so the
 same bench repeats exactly and no two runs share a seed. All entries and trials of a scene plan
-to the same goal configuration (resolved once per scene with the base seed).
+to the same goal configuration (resolved once per scene with the base seed). A scene may come
+with arm postures (``postures``, the paper's Table III): its trials cycle through them, each
+posture being the start's arm and q_pre alike.
 
 After planning, every run's path is simplified and timed as ``hsplan plan`` does by default
 (``raw``, ``simplify_time``, ``trajectory``); both happen off the planning clock, and the
@@ -19,7 +21,7 @@ from typing import Any
 
 from pydantic import Field, field_validator, model_validator
 
-from hsplan.config.base import FileName, Frozen
+from hsplan.config.base import Coordinate, FileName, Frozen
 from hsplan.config.loading import load_model
 from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME, MAX_TRIALS
 
@@ -70,6 +72,11 @@ class BenchSpec(Frozen):
         description="Time each run's path under the robot's limits and record the trajectory's "
         "duration [s] (as hsplan plan; false: as --no-trajectory).",
     )
+    postures: dict[str, list[list[Coordinate]]] = Field(
+        default_factory=dict,
+        description="Arm postures per scene (the paper's Table III): trial t of a scene listed "
+        "here starts with the arm at its posture t mod n, which is also q_pre; the goal stays.",
+    )
 
     @field_validator("entries")
     @classmethod
@@ -85,6 +92,24 @@ class BenchSpec(Frozen):
         if len(set(self.scenes)) != len(self.scenes):
             raise ValueError("a scene is listed twice")
         return self
+
+    @model_validator(mode="after")
+    def _postures_of_listed_scenes(self) -> BenchSpec:
+        for scene, postures in self.postures.items():
+            if scene not in self.scenes:
+                raise ValueError(
+                    f"postures: scene '{scene}' is not in scenes ({', '.join(self.scenes)})"
+                )
+            if not postures:
+                raise ValueError(f"postures: scene '{scene}' has no posture")
+            if len(postures) > MAX_TRIALS:
+                raise ValueError(f"postures: scene '{scene}' has more than {MAX_TRIALS}")
+        return self
+
+    def posture(self, key: RunKey) -> int | None:
+        """The index of the posture a run starts with (None: the scene's own)."""
+        postures = self.postures.get(key.scene)
+        return None if not postures else key.trial % len(postures)
 
     @model_validator(mode="after")
     def _simplify_time_needs_simplification(self) -> BenchSpec:
@@ -144,4 +169,5 @@ def load_bench(path: str | Path) -> BenchSpec:
         local = path.parent / scene
         is_file = local.suffix in (".yaml", ".yml") and local.exists()
         scenes.append(str(local.resolve()) if is_file else scene)
-    return spec.model_copy(update={"scenes": scenes})
+    postures = {scenes[spec.scenes.index(k)]: v for k, v in spec.postures.items()}
+    return spec.model_copy(update={"scenes": scenes, "postures": postures})
