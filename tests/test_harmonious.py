@@ -212,3 +212,53 @@ def test_a_regions_file_skips_identification(tmp_path: Path) -> None:
     )
     with pytest.raises(ConfigError, match="p6_narrow_passage"):
         plan(problem, "harmonious", Budget(max_samples=100), overrides={"regions": str(other)})
+
+
+def test_the_prelude_is_the_coupled_planners_first_batch_then_regions_retag() -> None:
+    """The prelude draws coupled's own samples: a first path found in it is coupled's path.
+    A longer run identifies the regions after the prelude and tags every vertex, prelude
+    ones included, by the region of its cell, as the paper's order (prelude=0) does."""
+    problem = scene_problem("p3_shelf")
+    first = Budget(max_samples=2000, first=True)
+    ours = plan(problem, "harmonious", first, seed=0, simplify=None)
+    coupled = plan(problem, "coupled", first, seed=0, simplify=None)
+    assert ours.status.value == coupled.status.value == "SUCCESS"
+    assert ours.counters.samples == 32, "this seed is solved by the first batch"
+    assert ours.path is not None and coupled.path is not None
+    assert ours.path.waypoints == coupled.path.waypoints
+    assert ours.regions is not None and ours.regions.source.startswith("not needed")
+    assert ours.counters.time_regions == 0.0
+
+    for prelude in (32, 0):
+        result = plan(
+            problem, "harmonious", Budget(max_samples=600), seed=4, overrides={"prelude": prelude}
+        )
+        assert result.status.value == "SUCCESS", result.message
+        assert result.regions is not None and result.regions.source == "computed"
+        assert result.counters.time_regions > 0
+        r = result.regions
+        assert r.vertices_manipulation + r.vertices_base == result.counters.vertices
+        assert r.vertices_manipulation > 0 and r.vertices_base > 0
+
+
+def test_retagging_keeps_the_goals_and_reaches_the_connector() -> None:
+    problem = scene_problem("p1_table")
+    connector = RegionConnector(problem.weights, problem.wraps, 1.5)
+    engine = LazyPRMStar(
+        problem.checker,
+        problem.start,
+        problem.weights,
+        problem.wraps,
+        HarmoniousSampler(
+            GRID, _manipulation(), LOWER, UPPER, WEIGHTS, WRAPS, Q_PRE, rho_sample=1.0
+        ),
+        connector,
+        MultiGoal(problem, None, load_or_build(problem.robot)[0]),
+    )
+    assert engine.goal_source.probability == 0.0, "no inverse reachability yet: no draws"
+    engine._add_vertices(problem.start[None], np.full(1, TAG_BASE))
+    engine._add_goal(problem.goal)
+    held = engine.retag(np.array([TAG_MANIPULATION, TAG_BASE]))
+    assert held.tolist() == [TAG_MANIPULATION, engine.goal_tag]
+    connector.retag(held)
+    assert connector._manipulation[:2].tolist() == [True, True]
