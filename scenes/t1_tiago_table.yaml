@@ -3,8 +3,8 @@ description: >
   Problem 1 for the TIAGo (tiago_no_hand from example-robot-data, config made by
   `hsplan robots init`): the 5 m x 4 m room with a 0.7 m table near the far wall; the robot
   starts tucked at (-1.8, -1.0) and brings its tool flange 8 cm in front of the standing
-  cylinder, horizontally from -x. TIAGo's base is differential; hsplan plans it as
-  holonomic (x, y, theta), as for the PR2.
+  cylinder, horizontally from -x. TIAGo's base is differential: it turns in place and
+  drives along its heading, and every path and trajectory keeps to that.
 robot: tiago
 workspace: {x: [-2.5, 2.5], y: [-2.0, 2.0]}
 obstacles:

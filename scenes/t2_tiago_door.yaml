@@ -3,7 +3,8 @@ description: >
   TIAGo through a door: a wall at x = 0 splits the 6 m x 4 m room, with a 0.9 m door at
   y = 0.8 (the tucked TIAGo is 0.71 m across). The robot starts tucked in the left room at
   (-2.2, -1.2) and brings its tool flange 5 cm in front of a box on a 0.75 m table in the far
-  corner of the right room. TIAGo's base is differential; hsplan plans it as holonomic.
+  corner of the right room. TIAGo's base is differential: it turns in place and drives
+  along its heading.
 robot: tiago
 workspace: {x: [-3.0, 3.0], y: [-2.0, 2.0]}
 obstacles:

@@ -184,7 +184,9 @@ def test_robots_list_and_show() -> None:
     shown = runner.invoke(app, ["robots", "--show", "pr2_right_arm", "--json"])
     assert shown.exit_code == 0, shown.stderr
     details = json.loads(shown.stdout)
-    assert details["dof"] == 10
+    assert details["dof"] == 10 and details["drive"] == "holonomic"
+    tiago = runner.invoke(app, ["robots", "--show", "tiago"])
+    assert tiago.exit_code == 0 and "base drive: differential" in tiago.stdout
     weights = [j["weight"] for j in details["joints"]]
     assert weights[:2] == [1.0, 1.0]
     text = runner.invoke(app, ["robots", "--show", "pr2_right_arm"])

@@ -198,11 +198,15 @@ def test_the_bundled_tiago_is_what_init_makes() -> None:
         end_effector=bundled["end_effector"],
         samples=10_000,
         seed=0,
+        drive="differential",
     )
     analysis = analyse(options, path)
     made = {p.links for p in analysis.disabled}
     assert made == {tuple(p) for p in bundled["disable_collisions"]}
     assert analysis.postures == bundled["postures"]
+    # The TIAGo drives differentially, as `robots init --drive differential` writes it.
+    assert bundled["base"] == {"type": "planar", "drive": "differential"}
+    assert "\nbase: {type: planar, drive: differential}\n" in config_text(analysis)
 
 
 def test_robot_configs_outside_the_repository(tmp_path: Path) -> None:
@@ -304,8 +308,9 @@ def test_names_yaml_would_read_as_other_things_are_quoted() -> None:
         (["--arm-joints", "arm_1_joint,arm_1_joint"], "arm_joints lists a joint twice"),
         (["--arm-joints", "arm_1_joint", "--name", "my robot"], "option '--name'"),
         (["--arm-joints", "arm_1_joint", "--srdf", "none.srdf"], "option '--srdf': none.srdf"),
+        (["--arm-joints", "arm_1_joint", "--drive", "skid"], "'--drive'"),
     ],
-    ids=["base-link", "twice", "name", "srdf"],
+    ids=["base-link", "twice", "name", "srdf", "drive"],
 )
 def test_init_messages_name_the_option(tmp_path: Path, args: list[str], message: str) -> None:
     urdf = _toy(tmp_path)

@@ -5,7 +5,7 @@
 name: tiago
 description: "made by hsplan robots init from tiago_description/robots/tiago_no_hand.urdf"
 urdf: {package: example-robot-data, path: tiago_description/robots/tiago_no_hand.urdf}
-base: {type: planar}
+base: {type: planar, drive: differential}
 arm_joints:
   - arm_1_joint
   - arm_2_joint

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import typer
@@ -76,6 +76,7 @@ def robot_details(robot: RobotModel) -> dict[str, Any]:
         "urdf": str(robot.urdf_path),
         "srdf": str(robot.srdf_path) if robot.srdf_path else None,
         "dof": robot.dof,
+        "drive": config.base.drive,
         "end_effector": config.end_effector,
         "joints": [
             {k: (float(v) if isinstance(v, np.floating) else v) for k, v in j.items()}
@@ -200,6 +201,13 @@ def init(
     base_link: Annotated[
         str | None, typer.Option(help="The link the planar base joint carries (default: root).")
     ] = None,
+    drive: Annotated[
+        Literal["holonomic", "differential"],
+        typer.Option(
+            help="How the base drives: holonomic (any direction) or differential (turns in "
+            "place and drives along its heading: TIAGo, Fetch, Stretch)."
+        ),
+    ] = "holonomic",
     name: Annotated[
         str | None, typer.Option(help="Robot name (default: the URDF's file name).")
     ] = None,
@@ -248,6 +256,7 @@ def init(
             end_effector=end_effector,
             srdf=srdf_source(str(srdf) if srdf else None, srdf_erd, target),
             base_link=base_link,
+            drive=drive,
             samples=samples,
             always=always,
             tuck_samples=tuck_samples,
@@ -315,6 +324,7 @@ def _print_robot(details: dict[str, Any]) -> None:
     out.print(f"  config: {details['file']}")
     out.print(f"  URDF: {details['urdf']}")
     out.print(f"  SRDF: {details['srdf']}")
+    out.print(f"  base drive: {details['drive']}")
     out.print(
         f"  end effector: {details['end_effector']}; {details['bodies']} collision bodies, "
         f"{details['self_collision_pairs']} self-collision pairs after the SRDF"

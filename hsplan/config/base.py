@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -21,14 +21,16 @@ PositiveFloat = Annotated[float, Field(gt=0.0, le=MAX_MAGNITUDE)]
 FileName = Annotated[str, Field(min_length=1, max_length=100, pattern=r"^[\w-][\w.-]*$")]
 
 
-def content_digest(model: BaseModel, files: Iterable[Path] = ()) -> str:
-    """sha256 of a validated model's content (its canonical JSON) and of the files it names
-    (``files``: their bytes, not their paths; a missing file counts as missing): the same for
-    YAML files that differ only in comments, layout or key order, different for any change of
-    a value or of a named file."""
+def content_digest(
+    model: BaseModel, files: Iterable[Path] = (), exclude: dict[str, Any] | None = None
+) -> str:
+    """sha256 of a validated model's content (its canonical JSON, without ``exclude``) and of
+    the files it names (``files``: their bytes, not their paths; a missing file counts as
+    missing): the same for YAML files that differ only in comments, layout or key order,
+    different for any change of a value or of a named file."""
     import hashlib
 
-    digest = hashlib.sha256(model.model_dump_json().encode())
+    digest = hashlib.sha256(model.model_dump_json(exclude=exclude).encode())
     for file in files:
         try:
             digest.update(hashlib.sha256(Path(file).read_bytes()).digest())

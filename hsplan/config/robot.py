@@ -5,7 +5,7 @@ A robot is data: a second robot needs only a new YAML file in ``configs/robots/`
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -32,9 +32,14 @@ class SphereSpec(Frozen):
 
 
 class BaseSpec(Frozen):
-    """The mobile base: an omnidirectional (holonomic) planar joint x, y, theta."""
+    """The mobile base: a planar joint x, y, theta, driven holonomically or differentially."""
 
     type: Literal["planar"] = "planar"
+    drive: Literal["holonomic", "differential"] = Field(
+        default="holonomic",
+        description="holonomic: moves in any direction (the PR2); differential: turns in "
+        "place and drives along its heading, forwards or backwards (TIAGo, Fetch, Stretch).",
+    )
     frame: str | None = Field(
         default=None,
         description="URDF link the planar joint carries (default: the URDF's root link).",
@@ -181,6 +186,13 @@ class RobotConfig(Frozen):
                 f"locked_joints names planned arm joints: {', '.join(sorted(overlap))}"
             )
         return self
+
+    @property
+    def digest_exclude(self) -> dict[str, Any] | None:
+        """What a content digest leaves out: the drive of a holonomic base (the default), so
+        that such a config digests as configs did before drives existed, and its recorded
+        results still replay."""
+        return {"base": {"drive"}} if self.base.drive == "holonomic" else None
 
     @property
     def dof(self) -> int:

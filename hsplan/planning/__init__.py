@@ -13,6 +13,7 @@ from hsplan.planning.result import Budget, Observer, PlanPath, PlanResult, PlanS
 from hsplan.planning.simplify import SimplifyOptions
 from hsplan.planning.verify import first_invalid_segment
 from hsplan.problem import Problem
+from hsplan.robot.drive import drivable
 from hsplan.robot.ik import pose_error
 
 #: Seed stream of simplification (its generator is ``default_rng([seed, SIMPLIFY_STREAM])``).
@@ -137,6 +138,13 @@ def _path_problem(problem: Problem, path: np.ndarray, resolution: float) -> str:
     bad = first_invalid_segment(problem, path, resolution)
     if bad is not None:
         return f"collides in segment {bad} when re-checked at resolution {resolution:g}"
+    kind = problem.robot.drive.kind
+    bad = drivable(path, kind)
+    if bad is not None:
+        return (
+            f"segment {bad} is neither a turn in place nor a straight drive along the heading, "
+            f"which a {kind} base needs"
+        )
     return ""
 
 

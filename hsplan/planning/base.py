@@ -122,6 +122,7 @@ class Planner(ABC):
             wraps=problem.wraps,
             resolution=self.verification_resolution,
             groups=base_and_arm(len(problem.weights)),
+            drive=problem.robot.drive,
         )
         return simplify_path(path, space, options, rng)
 

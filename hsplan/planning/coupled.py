@@ -51,6 +51,7 @@ class CoupledPlanner(Planner):
             search=params.search,
             informed=params.informed,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
+            drive=problem.robot.drive,
         )
         outcome = engine.run(budget, rng, started=started, observer=observer)
         return result_from_outcome(self, problem, budget, seed, outcome, params.resolution)

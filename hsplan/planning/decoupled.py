@@ -153,6 +153,7 @@ class _StagedRun:
             search=params.search,
             informed=params.informed,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
+            drive=problem.robot.drive,
         )
         offset = now - self.started
         observer = self._observer(offset) if self.observer is not None else None

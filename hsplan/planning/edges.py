@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hsplan.robot.drive import Drive
 from hsplan.robot.metric import difference, distance, wrap_angle
 
 #: Verdicts of :func:`check_edges`.
@@ -85,16 +86,23 @@ def check_edges(
     wraps: np.ndarray,
     *,
     abort: bool = False,
+    drive: Drive | None = None,
 ) -> EdgeCheck:
     """Check the edges ``a[i] -> b[i]`` (n, dof) at ``resolution`` (metric units), in
     bisection order, each edge stopping at its first colliding state.
 
-    The end points are not checked (roadmap vertices are checked when they are added).
+    The end points are not checked (roadmap vertices are checked when they are added). With
+    a ``drive`` that does not move straight (a differential base), an edge is that drive's
+    motion, its states spaced along the motion's cost.
     """
     a = np.atleast_2d(np.asarray(a, dtype=float))
     b = np.atleast_2d(np.asarray(b, dtype=float))
     n = len(a)
-    steps = interior_counts(a, b, resolution, weights, wraps)
+    pieces = None if drive is None or drive.straight or n == 0 else drive.pieces(a, b)
+    if pieces is None:
+        steps = interior_counts(a, b, resolution, weights, wraps)
+    else:
+        steps = steps_of(pieces.cost, resolution)
     verdicts = np.full(n, VALID, dtype=np.int64)
     if n == 0:
         return EdgeCheck(verdicts, 0, 0)
@@ -113,8 +121,11 @@ def check_edges(
         # The same arithmetic as edge_points (linspace: i * (1 / m)), so the states and
         # hence the verdicts are those of a full check.
         t = index * inv_steps[owner]
-        states = a[owner] + t[:, None] * delta[owner]
-        states = np.where(wraps, wrap_angle(states), states)
+        if pieces is None:
+            states = a[owner] + t[:, None] * delta[owner]
+            states = np.where(wraps, wrap_angle(states), states)
+        else:
+            states = pieces.at(owner, t, wraps)
         free = are_free(states)
         total += len(states)
         np.add.at(checked, owner, 1)

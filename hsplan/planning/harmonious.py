@@ -172,6 +172,7 @@ class HarmoniousPlanner(Planner):
             search=params.search,
             informed=params.informed,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
+            drive=problem.robot.drive,
             start_tag=TAG_BASE,
         )
         if prelude == 0:

@@ -32,6 +32,7 @@ from hsplan.planning.informed import InformedSampler
 from hsplan.planning.lpastar import IncrementalSearch
 from hsplan.planning.parts import Connector, GoalSource, Sampler
 from hsplan.planning.result import Budget, CostPoint, Counters, Observer, Progress, StopReason
+from hsplan.robot.drive import Drive
 from hsplan.robot.metric import distance
 from hsplan.world import floor
 from hsplan.world.collision import CheckStats
@@ -115,6 +116,7 @@ class LazyPRMStar:
         start_tag: int = 0,
         goal_tag: int = 1,
         informed: bool = False,
+        drive: Drive | None = None,
     ) -> None:
         if search not in ("incremental", "astar"):
             raise ValueError(f"search must be 'incremental' or 'astar', not {search!r}")
@@ -122,6 +124,9 @@ class LazyPRMStar:
         self.start_tag = start_tag
         self.goal_tag = goal_tag
         self.checker = checker
+        #: How the base moves between vertices (None: straight, a holonomic base). Edges cost
+        #: and are checked as that motion; the heuristic stays Eq. 3, a lower bound of it.
+        self.drive = drive if drive is not None and not drive.straight else None
         self.start = np.asarray(start, dtype=float)
         self.weights = np.asarray(weights, dtype=float)
         self.wraps = np.asarray(wraps, dtype=bool)
@@ -182,14 +187,24 @@ class LazyPRMStar:
         pairs = np.unique(np.maximum(vs[keep], us[keep]) * n + np.minimum(vs[keep], us[keep]))
         high, low = pairs // n, pairs % n
         a, b = self.states[high], self.states[low]
-        costs = distance(a, b, self.weights, self.wraps)
+        pieces = self.drive.pieces(a, b) if self.drive is not None and len(a) else None
+        costs = distance(a, b, self.weights, self.wraps) if pieces is None else pieces.cost
         if self.edge_filter is not None and len(high):
             # Edges through a wall never enter the roadmap: each would otherwise cost a
             # graph search when it first lies on a candidate path.
             start = perf_counter()
-            steps = edges.steps_of(costs, self.resolution)
             stride = max(1, int(FILTER_SPACING / self.resolution))
-            keep = ~self.edge_filter.blocked_edges(a, b, steps, stride)
+            if pieces is None:
+                steps = edges.steps_of(costs, self.resolution)
+                keep = ~self.edge_filter.blocked_edges(a, b, steps, stride)
+            else:  # each straight piece of the motion
+                keep = np.ones(len(a), dtype=bool)
+                for j in range(pieces.corners.shape[1] - 1):
+                    p, q = pieces.corners[:, j], pieces.corners[:, j + 1]
+                    steps = edges.steps_of(
+                        distance(p, q, self.weights, self.wraps), self.resolution
+                    )
+                    keep &= ~self.edge_filter.blocked_edges(p, q, steps, stride)
             high, low, costs = high[keep], low[keep], costs[keep]
             self.counters.edges_rejected += int(len(keep) - keep.sum())
             self.counters.time_collision += perf_counter() - start
@@ -247,6 +262,7 @@ class LazyPRMStar:
             self.weights,
             self.wraps,
             abort=True,
+            drive=self.drive,
         )
         self.counters.time_collision += self.checker.stats.time - before
         self.counters.state_checks += check.states_checked
@@ -439,6 +455,8 @@ class LazyPRMStar:
         known = c.time_collision + c.time_nearest + c.time_search + c.time_sampling + c.time_goals
         c.time_bookkeeping = max(0.0, end - t_engine - known)
         path = self.states[best_path] if best_path is not None else None
+        if path is not None and self.drive is not None:  # every motion's corners, drivable
+            path = self.drive.expand(path)
         return EngineOutcome(
             path,
             float(best_cost) if best_path is not None else None,

@@ -13,11 +13,11 @@ It repeats, until its time or round budget ends or a round finds nothing:
    path (not only at waypoints; the span log-uniform, so that short shortcuts, the ones still
    free in a narrow passage, are tried as often as long ones); the sub-path between them is replaced by the
    straight edge when it is free (Geraerts and Overmars 2007; OMPL's ``shortcutPath``).
-3. *Partial shortcuts*: the same, but only one coordinate group (the base's x, y, theta, or
+3. *Partial shortcuts* (holonomic bases only): the same, but only one coordinate group (the base's x, y, theta, or
    the arm) moves straight from its value at ``s1`` to its value at ``s2``, while the others
    keep their motion along the path (OMPL's ``partialShortcutPath``): the base's detour is
    cut while the arm still unfolds where it did.
-4. *Corner cutting* (``smooth``, off by default): every corner ``b`` of ``a -> b -> c`` is
+4. *Corner cutting* (``smooth``, off by default; holonomic bases only): every corner ``b`` of ``a -> b -> c`` is
    replaced by the points a quarter of the way along its two edges (Chaikin's scheme, one
    step of a quadratic B-spline, as OMPL's ``smoothBSpline``), where the new edge is free.
 
@@ -30,6 +30,10 @@ new waypoints are free and its new edges pass the engine's edge check
 re-check every path must pass (:func:`hsplan.planning.plan`), and the engine's own accepted
 paths are confirmed at it too. A path is only ever replaced by a strictly shorter one under
 the Eq. 3 metric, and its first and last waypoints are never moved.
+
+With a differential drive (:mod:`hsplan.robot.drive`), a new edge is the drive's motion (turn,
+drive, turn): its gain is measured with the motion's cost, its check follows the motion, and
+the path is expanded to the motion's corners after every step, so it stays drivable.
 
 Randomness comes from the ``numpy.random.Generator`` passed in; with a round budget and no
 time limit the result depends on the seed alone.
@@ -46,6 +50,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from hsplan.limits import MAX_TIME
 from hsplan.planning import edges
+from hsplan.robot.drive import Drive
 from hsplan.robot.metric import along, difference, distance, wrap_angle
 
 #: Candidates drawn per step and round, and the most of them checked (the most promising
@@ -124,9 +129,27 @@ class PathSpace:
     wraps: np.ndarray  #: (dof,) bool: entries on the circle
     resolution: float  #: edge check step [metric units]: the verification resolution
     groups: tuple[np.ndarray, ...]  #: coordinate groups a partial shortcut moves alone
+    #: How the base moves (None or holonomic: straight edges). A differential drive makes
+    #: every new edge its motion: costed and checked as such, expanded to its corners.
+    drive: Drive | None = None
+
+    @property
+    def straight(self) -> bool:
+        return self.drive is None or self.drive.straight
+
+    def cost(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The cost of the new edges a[i] -> b[i] (n,)."""
+        if self.straight:
+            return np.atleast_1d(distance(a, b, self.weights, self.wraps))
+        assert self.drive is not None
+        return np.atleast_1d(self.drive.cost(np.atleast_2d(a), np.atleast_2d(b)))
 
     def lengths(self, path: np.ndarray) -> np.ndarray:
-        return np.atleast_1d(distance(path[:-1], path[1:], self.weights, self.wraps))
+        return self.cost(path[:-1], path[1:])
+
+    def expand(self, path: np.ndarray) -> np.ndarray:
+        """The path with every edge made of the drive's pieces (a straight path as it is)."""
+        return path if self.straight or self.drive is None else self.drive.expand(path)
 
     def point(self, path: np.ndarray, cum: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Points (n, dof) at arc lengths ``s`` (n,) along ``path`` with cumulative ``cum``."""
@@ -137,7 +160,14 @@ class PathSpace:
         if len(a) == 0:
             return np.zeros(0, dtype=bool)
         check = edges.check_edges(
-            self.are_free, a, b, self.resolution, self.weights, self.wraps, abort=False
+            self.are_free,
+            a,
+            b,
+            self.resolution,
+            self.weights,
+            self.wraps,
+            abort=False,
+            drive=self.drive,
         )
         return check.verdicts == edges.VALID
 
@@ -171,9 +201,12 @@ def simplify_path(
     path = _without_repeats(np.array(path, dtype=float))
     idle = 0
     rounds = 0
-    steps = [_reduce_vertices, _shortcuts, _partial_shortcuts]
-    if options.smooth:
-        steps.append(_cut_corners)
+    steps = [_reduce_vertices, _shortcuts]
+    # Partial shortcuts and cut corners move the base off its drive's pieces: holonomic only.
+    if space.straight:
+        steps.append(_partial_shortcuts)
+        if options.smooth:
+            steps.append(_cut_corners)
     # A step is not started when MARGIN times the longest one of its kind so far would end
     # past the deadline: the time limit holds to about one short step.
     longest = dict.fromkeys(steps, 0.0)
@@ -186,12 +219,15 @@ def simplify_path(
                 continue
             changes = step(path, space, rng)
             path, n = _apply(path, space, changes)
+            path = space.expand(path) if n else path
             longest[step] = max(longest[step], perf_counter() - now)
             done += n
         idle = 0 if done else idle + 1
     for parity in range(2):  # waypoints left on straight lines would only be corners to time
-        if perf_counter() + MARGIN * longest[_reduce_vertices] < deadline:
+        # (a drive's corners are not: the path is expanded to them again)
+        if space.straight and perf_counter() + MARGIN * longest[_reduce_vertices] < deadline:
             path, _ = _apply(path, space, _drop_straight(path, space, parity))
+            path = space.expand(path)
     path = _without_repeats(path)
     cost = float(space.lengths(path).sum()) if len(path) > 1 else 0.0
     return SimplifyOutcome(path, cost, perf_counter() - started)
@@ -207,7 +243,7 @@ def _skips(path: np.ndarray, space: PathSpace, first: int) -> tuple[list[_Change
     cum = _cumulative(path, space)
     i = np.arange(first, len(path) - 2, 2)
     a, b = path[i], path[i + 2]
-    gain = (cum[i + 2] - cum[i]) - np.atleast_1d(distance(a, b, space.weights, space.wraps))
+    gain = (cum[i + 2] - cum[i]) - space.cost(a, b)
     changes = [
         _Change(float(cum[j]), float(cum[j + 2]), np.stack([path[j], path[j + 2]]), max(g, 0.0))
         for j, g in zip(i.tolist(), gain.tolist(), strict=True)
@@ -334,7 +370,7 @@ def _shortcuts(path: np.ndarray, space: PathSpace, rng: np.random.Generator) -> 
     s1, s2 = _draw_spans(path, cum, rng)
     p1, new1 = _end_points(path, cum, s1, space)
     p2, new2 = _end_points(path, cum, s2, space)
-    gain = (s2 - s1) - np.atleast_1d(distance(p1, p2, space.weights, space.wraps))
+    gain = (s2 - s1) - space.cost(p1, p2)
     changes, states = [], []
     for k in np.flatnonzero(gain > MIN_GAIN).tolist():
         changes.append(

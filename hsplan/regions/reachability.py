@@ -97,7 +97,11 @@ def robot_fingerprint(robot: RobotModel, params: ReachabilityParams) -> str:
     """Hash of everything the map depends on: config (not its description), URDF, SRDF,
     parameters, format."""
     digest = hashlib.sha256()
-    digest.update(robot.config.model_dump_json(exclude={"description"}).encode())
+    # The drive does not change where the arm reaches: a config differing only by it shares
+    # the map (and configs written before drives existed keep theirs).
+    digest.update(
+        robot.config.model_dump_json(exclude={"description": True, "base": {"drive"}}).encode()
+    )
     for path in (robot.urdf_path, robot.srdf_path):
         if path is not None:
             digest.update(Path(path).read_bytes())

@@ -20,6 +20,7 @@ from hsplan.config.base import content_digest
 from hsplan.config.robot import ModelSource, RobotConfig
 from hsplan.errors import RobotModelError, UnknownNameError
 from hsplan.io import not_a_file
+from hsplan.robot.drive import make_drive
 from hsplan.robot.limits import applied_limits
 
 JointKind = Literal["revolute", "continuous", "prismatic"]
@@ -193,6 +194,8 @@ class RobotModel:
                 ) from None
         self._disable_extra_pairs(config.disable_collisions)
         self.weights = self._metric_weights()
+        #: How the base moves between configurations (holonomic or differential)
+        self.drive = make_drive(config.base.drive, self.weights, self.wraps)
         #: Applied velocity and acceleration limits (dof,) of every entry (trajectories)
         self.velocity_limits, self.acceleration_limits = applied_limits(self)
 
@@ -200,7 +203,7 @@ class RobotModel:
         """sha256 of the config's content and of its URDF and SRDF files (not of the meshes
         they name): what a result records as ``robot_sha256``."""
         files = [self.urdf_path] + ([self.srdf_path] if self.srdf_path is not None else [])
-        return content_digest(self.config, files)
+        return content_digest(self.config, files, self.config.digest_exclude)
 
     def visual_model(self) -> pin.GeometryModel:
         """The URDF's visual geometry (meshes loaded) on the reduced model, for viewers: the

@@ -46,6 +46,7 @@ class InitOptions:
     end_effector: str
     srdf: ModelSource | None = None
     base_link: str | None = None
+    drive: Literal["holonomic", "differential"] = "holonomic"
     samples: int = 10_000  #: random arm configurations of the pair analysis (MoveIt's default)
     always: float = 0.95  #: share of samples in collision for "always"
     tuck_samples: int = 2_000  #: random arm configurations tried for the tucked posture
@@ -92,7 +93,7 @@ def draft_config(options: InitOptions, postures: dict[str, list[float]]) -> Robo
         description=f"made by hsplan robots init from {options.urdf.path}",
         urdf=options.urdf,
         srdf=options.srdf,
-        base=BaseSpec(frame=options.base_link),
+        base=BaseSpec(frame=options.base_link, drive=options.drive),
         arm_joints=options.arm_joints,
         end_effector=options.end_effector,
         postures=postures,
@@ -456,7 +457,10 @@ def config_text(analysis: SetupAnalysis) -> str:
     if o.srdf is not None:
         lines.append(f"srdf: {source(o.srdf)}")
     lines.append(
-        "base: {type: planar" + (f", frame: {q(o.base_link)}" if o.base_link else "") + "}"
+        "base: {type: planar"
+        + (f", frame: {q(o.base_link)}" if o.base_link else "")
+        + (f", drive: {o.drive}" if o.drive != "holonomic" else "")
+        + "}"
     )
     lines.append("arm_joints:")
     lines += [f"  - {q(j)}" for j in o.arm_joints]

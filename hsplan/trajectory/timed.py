@@ -41,6 +41,7 @@ def add_trajectory(
         resolution=result.verification_resolution or 0.0025,
         velocity=velocity,
         acceleration=acceleration,
+        drive=problem.robot.drive.kind,
     )
     update: dict[str, object] = {}
     notes = [result.message] if result.message else []

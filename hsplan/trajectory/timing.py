@@ -18,6 +18,9 @@ rest to rest. Why these choices:
   are evaluated on a grid four times denser than ``rate`` and, where they exceed a limit by
   rounding between grid points, the whole motion is slowed uniformly (velocities / k,
   accelerations / k^2) until none does. Every reported sample is then collision-checked.
+- *Differential bases stop to turn*: a blend between a turn in place and a drive (or two
+  drives) would move the base sideways, so there the corner is a stop; blends where only the
+  arm changes direction stay. A sample moving such a base sideways is an error.
 
 Stretches between stops are timed separately (each from rest to rest) and joined.
 """
@@ -36,6 +39,7 @@ import toppra.constraint
 
 from hsplan.errors import HsplanError
 from hsplan.limits import MAX_TRAJECTORY_SAMPLES
+from hsplan.robot.drive import DriveKind
 from hsplan.robot.metric import difference, wrap_angle
 from hsplan.trajectory.blend import BlendedPath, Corners, blend_states, corners
 
@@ -48,6 +52,9 @@ GRID_STEP = 0.01
 MAX_GRID = 4_000
 #: How much denser than ``rate`` the limits are checked on the samples.
 CHECK_FACTOR = 4
+#: Largest sideways speed of a differential base's sample [m/s]: rounding only (a drive
+#: within 1e-3 rad of its heading at 0.5 m/s moves sideways at most 5e-4 m/s).
+LATERAL_TOLERANCE = 1e-3
 
 
 class TrajectoryError(HsplanError):
@@ -71,6 +78,9 @@ class TimingSpace:
     resolution: float  #: check step of blends [metric units]: the verification resolution
     velocity: np.ndarray  #: (dof,) applied velocity limits
     acceleration: np.ndarray  #: (dof,) applied acceleration limits
+    #: The base's drive: a differential base stops wherever its base motion changes (a turn
+    #: into a drive, one drive into another), so it never moves sideways.
+    drive: DriveKind = "holonomic"
 
 
 @dataclass(frozen=True)
@@ -102,7 +112,10 @@ def time_path(
     if len(points) == 1:
         zero = np.zeros((1, points.shape[1]))
         return Timed(np.zeros(1), points.copy(), zero, zero.copy(), 0.0, rate, 0, 0, 1.0)
-    c = _free_blends(corners(points, deviation), space)
+    c = corners(points, deviation)
+    if space.drive == "differential":
+        c = Corners(c.points, c.lengths, c.directions, np.where(_base_turns(c), 0.0, c.half))
+    c = _free_blends(c, space)
     try:
         timed = _sampled(c, space, rate)
     except SampleCollision:
@@ -112,6 +125,21 @@ def time_path(
     timed.positions[0] = path[0]
     timed.positions[-1] = path[-1]
     return timed
+
+
+def _base_turns(c: Corners) -> np.ndarray:
+    """The corners (k - 2,) where the base's direction of motion in (x, y, theta) changes: a
+    blend there would mix a turn with a drive, or two drives, and move the base sideways."""
+    base = c.directions[:, :3]
+    norm = np.linalg.norm(base, axis=1)
+    unit = np.where(norm[:, None] > 1e-12, base / np.maximum(norm, 1e-300)[:, None], 0.0)
+    return np.linalg.norm(unit[1:] - unit[:-1], axis=1) > 1e-9
+
+
+def lateral_speed(positions: np.ndarray, velocities: np.ndarray) -> np.ndarray:
+    """The base's sideways speed (n,) [m/s]: its planar velocity across its heading."""
+    theta = positions[:, 2]
+    return np.abs(-np.sin(theta) * velocities[:, 0] + np.cos(theta) * velocities[:, 1])
 
 
 def _unwrapped(path: np.ndarray, wraps: np.ndarray) -> np.ndarray:
@@ -204,6 +232,13 @@ def _sampled(c: Corners, space: TimingSpace, rate: float) -> Timed:
             f"the trajectory's sample at {times[np.argmin(free)]:.3f} s collides: the path "
             "grazes an obstacle between its checked states"
         )
+    if space.drive == "differential":
+        sideways = lateral_speed(positions, velocities)
+        if sideways.max(initial=0.0) > LATERAL_TOLERANCE:
+            raise TrajectoryError(
+                f"the trajectory's sample at {times[np.argmax(sideways)]:.3f} s moves the "
+                f"differential base sideways at {sideways.max():.2g} m/s"
+            )
     blends = int((c.half > 0).sum())
     return Timed(
         times,

@@ -618,7 +618,7 @@ def _with_robot(result: PlanResult, scene: Scene, scene_path: Path) -> View:
             f"the scene's robot {robot_path} is '{config.name}', the result's is '{result.robot}'"
         )
     robot = RobotModel(config, robot_path)
-    digests = (robot.digest(), content_digest(config))
+    digests = (robot.digest(), content_digest(config, exclude=config.digest_exclude))
     _check_digest("robot", robot_path, result.robot_sha256, *digests, "its URDF and SRDF")
     shapes = tuple(
         s for o in scene.obstacles for s in build_shapes(o, scene_path.parent, scene_path)
