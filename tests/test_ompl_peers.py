@@ -204,7 +204,12 @@ def test_peer_motions_are_checked_at_the_recheck_resolution() -> None:
     # AORRTC shortcuts its own solutions (OMPL's PathSimplifier); on problem 5 at this cap a
     # shortcut is free at the edge resolution and collides at a quarter of it. hsplan's
     # engine confirms its solution edges at that finer resolution; OMPL's planners cannot,
-    # so their motions are checked at it (fine_motions, the default).
+    # so AORRTC's motions are checked at it (fine_motions, its default; the other peers
+    # keep the engine's edge resolution).
+    from hsplan.planning.registry import resolve_params
+
+    assert resolve_params("ompl:AORRTC", {}).fine_motions is True  # type: ignore[attr-defined]
+    assert resolve_params("ompl:RRTConnect", {}).fine_motions is False  # type: ignore[attr-defined]
     problem = scene_problem("p5_bad_posture")
     budget = Budget(time=60, max_samples=3000)
     fine = plan(problem, "ompl:AORRTC", budget, seed=0, simplify=None)

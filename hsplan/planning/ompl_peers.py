@@ -179,9 +179,10 @@ class OMPLParams(PlannerParams):
         default=10, ge=1, le=10_000, description="multi: goal configurations drawn before planning."
     )
     fine_motions: bool = Field(
-        default=True,
+        default=False,
         description="Check every motion at the re-check resolution (resolution / 4), as the "
-        "engine confirms its solution edges; false: at resolution, like the engine's other edges.",
+        "engine confirms its solution edges; false: at resolution, like the engine's edges "
+        "(the default but for AORRTC, whose own shortcuts need it).",
     )
 
 
@@ -191,6 +192,15 @@ class RangeParams(OMPLParams):
         gt=0,
         le=1e4,
         description="Longest motion added at once, metric units; null: OMPL's default.",
+    )
+
+
+class AORRTCParams(RangeParams):
+    fine_motions: bool = Field(
+        default=True,
+        description="Check every motion at the re-check resolution (resolution / 4): AORRTC "
+        "shortcuts every solution with OMPL's simplifier, whose edges hug obstacles; false: at "
+        "resolution (5 of 60 runs on p1-p6 then fail the final re-check).",
     )
 
 
@@ -280,6 +290,18 @@ class OMPLPlanner(Planner):
     def solve(
         self, problem: Problem, budget: Budget, seed: int, observer: Observer | None = None
     ) -> PlanResult:
+        drive = problem.robot.drive.kind
+        if drive != "holonomic":
+            # OMPL's own non-holonomic spaces (Dubins, Reeds-Shepp) are car-like: a turning
+            # radius, no turn in place, and no arm. The turn-drive-turn motion would be a
+            # state space written in Python, called for every interpolated state, and the
+            # informed planners need a metric whose informed set they can sample.
+            raise ConfigError(
+                f"planner '{self.name}' plans holonomic bases only, and robot "
+                f"'{problem.robot.config.name}' drives {drive} (base.drive in its config): "
+                "OMPL has no turn-in-place motion for a base with an arm. Use coupled, "
+                "harmonious or decoupled, which plan its motion"
+            )
         warm_up()  # the edge-check kernels, as for every planner
         run = _OMPLRun(self, problem, budget, seed, observer)
         return run.result()
@@ -753,7 +775,7 @@ class BITstarPeer(OMPLPlanner):
 class AORRTCPeer(OMPLPlanner):
     name = "ompl:AORRTC"
     summary = "OMPL's AORRTC (asymptotically optimal RRTConnect, anytime)"
-    Params = RangeParams
+    Params = AORRTCParams
     ompl_name = "AORRTC"
     setters = _RANGE
 
