@@ -186,8 +186,10 @@ def test_a_result_names_what_was_planned(tmp_path: Path) -> None:
     assert data["robot_sha256"] == robot.digest()
     # The robot's digest covers its config, URDF and SRDF.
     assert robot.srdf_path is not None
-    assert robot.digest() == content_digest(config, [robot.urdf_path, robot.srdf_path])
-    assert robot.digest() != content_digest(config)
+    # (A holonomic base's drive is left out: configs digest as before drives existed.)
+    files = [robot.urdf_path, robot.srdf_path]
+    assert robot.digest() == content_digest(config, files, config.digest_exclude)
+    assert robot.digest() != content_digest(config, exclude=config.digest_exclude)
     scene.write_text("# a comment\n" + scene.read_text())
     assert content_digest(load_scene(scene)) == data["scene_sha256"]
     scene.write_text(

@@ -465,7 +465,8 @@ def test_a_changed_scene_or_robot_is_refused(p3_replay: tuple[Path, Path], tmp_p
     # A result written before digests covered the URDF and SRDF: accepted, with a warning.
     config, _ = load_robot_config("pr2_right_arm")
     legacy = tmp_path / "legacy.json"
-    legacy.write_text(json.dumps({**data, "robot_sha256": content_digest(config)}))
+    legacy_digest = content_digest(config, exclude=config.digest_exclude)
+    legacy.write_text(json.dumps({**data, "robot_sha256": legacy_digest}))
     result = runner.invoke(app, ["replay", str(legacy), "--html", str(page)])
     assert result.exit_code == 0, result.output
     assert "predates digests of its URDF and SRDF" in result.stderr
