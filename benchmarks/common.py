@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -10,6 +11,16 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The paper's six problems, and the two walled scenes beyond them.
+PROBLEMS = [
+    "p1_table",
+    "p2_table_obstacles",
+    "p3_shelf",
+    "p4_shelf_obstacles",
+    "p5_bad_posture",
+    "p6_narrow_passage",
+]
+HOUSES = ["l1_flat", "l2_house"]
 
 
 def run_isolated(script: str, args: list[str], pythonpath: Path | None = None) -> dict[str, object]:
@@ -43,3 +54,10 @@ def median(values: list[float]) -> float | None:
 
 def fmt(value: float | None, spec: str = ".2f") -> str:
     return "-" if value is None else format(value, spec)
+
+
+def ratio(a: float | None, b: float | None) -> float | None:
+    """a / b, None unless both are finite and b is not 0."""
+    if a is None or b is None or not math.isfinite(a) or not math.isfinite(b) or b == 0:
+        return None
+    return a / b

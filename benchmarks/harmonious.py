@@ -26,18 +26,9 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import ROOT, fmt, median, run_isolated
+from common import HOUSES, PROBLEMS, ROOT, fmt, median, ratio, run_isolated
 
-SCENES = [
-    "p1_table",
-    "p2_table_obstacles",
-    "p3_shelf",
-    "p4_shelf_obstacles",
-    "p5_bad_posture",
-    "p6_narrow_passage",
-    "l1_flat",
-    "l2_house",
-]
+SCENES = [*PROBLEMS, *HOUSES]
 #: Where the base must thread narrow or long spaces (the stricter bar).
 THREADING = {"p6_narrow_passage", "l1_flat", "l2_house"}
 #: label -> (planner, overrides)
@@ -109,12 +100,6 @@ def summary(records: list[dict], budget: float) -> dict[str, float | int | None]
         "regions": median([r["time_regions"] for r in records]),
         "samples": median([r["samples"] / r["time_total"] for r in records]),
     }
-
-
-def ratio(a: float | None, b: float | None) -> float | None:
-    if a is None or b is None or not math.isfinite(a) or not math.isfinite(b) or b == 0:
-        return None
-    return a / b
 
 
 def main() -> None:

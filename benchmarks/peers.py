@@ -30,19 +30,9 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import ROOT, fmt, median, run_isolated
+from common import HOUSES, PROBLEMS, ROOT, fmt, median, ratio, run_isolated
 
-SCENES = [
-    "p1_table",
-    "p2_table_obstacles",
-    "p3_shelf",
-    "p4_shelf_obstacles",
-    "p5_bad_posture",
-    "p6_narrow_passage",
-    "l1_flat",
-    "l2_house",
-    "t2_tiago_door",
-]
+SCENES = [*PROBLEMS, *HOUSES, "t2_tiago_door"]
 OURS = ["harmonious", "coupled"]
 PEERS = [
     "ompl:RRTConnect",
@@ -222,12 +212,6 @@ def main() -> None:
             f"  {peer} on p1_table within {BAR_TIME:g} s: {valid}/{len(records)} valid paths, "
             f"median first solution {fmt(initial)} s: {verdict}"
         )
-
-
-def ratio(a: float | None, b: float | None) -> float | None:
-    if a is None or b is None or not math.isfinite(a) or not math.isfinite(b) or b == 0:
-        return None
-    return a / b
 
 
 def ahead(

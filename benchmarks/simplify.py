@@ -29,18 +29,9 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import fmt, median, run_isolated
+from common import HOUSES, PROBLEMS, fmt, median, run_isolated
 
-BAR_SCENES = [
-    "p1_table",
-    "p2_table_obstacles",
-    "p3_shelf",
-    "p4_shelf_obstacles",
-    "p5_bad_posture",
-    "p6_narrow_passage",
-    "l1_flat",
-    "l2_house",
-]
+BAR_SCENES = [*PROBLEMS, *HOUSES]
 UNSEEN = ["t1_tiago_table", "t2_tiago_door", "@kitchen", "@office"]
 PLANNERS = ["harmonious", "coupled"]
 #: Bars of issue 22: median simplified / raw cost per planner, and the time.

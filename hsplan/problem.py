@@ -127,7 +127,7 @@ def build_problem(
     start = _start_configuration(scene, robot, lower, upper, path)
     report = checker.report(start)
     if not report.free:
-        pairs = ", ".join(f"{a} <-> {b}" for a, b in report.pairs[:5])
+        pairs = report.named()
         more = f" (and {len(report.pairs) - 5} more)" if len(report.pairs) > 5 else ""
         raise StartInCollisionError(
             f"field 'start': the start configuration collides: {pairs}{more}", source=path
@@ -176,7 +176,7 @@ def with_arm_posture(
     _check_bounds(start, robot, problem.lower, problem.upper, problem.scene_path, field)
     report = problem.checker.report(start)
     if not report.free:
-        pairs = ", ".join(f"{a} <-> {b}" for a, b in report.pairs[:5])
+        pairs = report.named()
         raise StartInCollisionError(
             f"field '{field}': the start with the arm at this posture collides: {pairs}",
             source=problem.scene_path,
@@ -263,7 +263,7 @@ def resolve_goal(
             )
         report = checker.report(goal)
         if not report.free:
-            pairs = ", ".join(f"{a} <-> {b}" for a, b in report.pairs[:5])
+            pairs = report.named()
             raise GoalUnreachableError(
                 f"field 'goal.configuration': it collides: {pairs}", source=path
             )

@@ -409,7 +409,7 @@ def _collides(problem: Problem, q: np.ndarray) -> str:
     report = problem.checker.report(q)
     if report.free:
         return ""
-    return ", ".join(f"{a} <-> {b}" for a, b in report.pairs[:3])
+    return report.named(3)
 
 
 def _at_base(q: np.ndarray, arm: np.ndarray) -> np.ndarray:

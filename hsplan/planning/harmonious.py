@@ -130,7 +130,8 @@ class HarmoniousPlanner(Planner):
                 problem, None, reach, rho_goal=params.rho_goal, max_goals=params.max_goals
             )
         )
-        found: dict[str, ManipulationRegions | HarmoniousSampler | float] = {}
+        #: (regions, sampler, identification time [s]) once identified
+        identified: list[tuple[ManipulationRegions, HarmoniousSampler, float]] = []
 
         def identify() -> HarmoniousSampler:
             """The regions and the harmonious sampler: at once with a regions file, else after
@@ -154,7 +155,7 @@ class HarmoniousPlanner(Planner):
                 tags = engine.retag(sampler.tags(engine.states))
                 if isinstance(connector, RegionConnector):
                     connector.retag(tags)
-            found.update(regions=regions, sampler=sampler, time=perf_counter() - t0)
+            identified.append((regions, sampler, perf_counter() - t0))
             return sampler
 
         prelude = params.prelude if params.regions is None else 0
@@ -181,11 +182,10 @@ class HarmoniousPlanner(Planner):
         outcome = engine.run(budget, rng, started=started, observer=observer)
         tags = outcome.vertex_tags
         in_m = int((tags == TAG_MANIPULATION).sum()) if tags is not None else 0
-        regions = found.get("regions")
-        sampler = found.get("sampler")
-        time_regions = float(found.get("time", 0.0))  # type: ignore[arg-type]
+        time_regions = identified[0][2] if identified else 0.0
         outcome.counters.time_regions = time_regions
-        if isinstance(regions, ManipulationRegions) and isinstance(sampler, HarmoniousSampler):
+        if identified:
+            regions, sampler, _ = identified[0]
             source = str(params.regions) if params.regions is not None else "computed"
             m_cells, all_cells = int(regions.manipulation.sum()), regions.manipulation.size
             mass = sampler.manipulation_mass

@@ -58,6 +58,10 @@ class CollisionReport:
     free: bool
     pairs: tuple[tuple[str, str], ...]  #: colliding (body, body) pairs; empty when free
 
+    def named(self, most: int = 5) -> str:
+        """The first ``most`` colliding pairs as ``a <-> b, c <-> d`` (for messages)."""
+        return ", ".join(f"{a} <-> {b}" for a, b in self.pairs[:most])
+
 
 @dataclass
 class CheckStats:
