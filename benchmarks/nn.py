@@ -22,8 +22,8 @@ from scipy.spatial import cKDTree
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hsplan.planning.nn import NearestNeighbors, warm_up  # noqa: E402
-from hsplan.planning.parts import k_for, k_rrg_default  # noqa: E402
+from hsplan.planning.engine.nn import NearestNeighbors, warm_up  # noqa: E402
+from hsplan.planning.engine.parts import k_for, k_rrg_default  # noqa: E402
 from hsplan.problem import load_problem  # noqa: E402
 
 BATCH = 32

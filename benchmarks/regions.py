@@ -65,7 +65,7 @@ def main() -> None:
         )
         for path in scenes:
             problem = load_problem(path, robot=first.robot, cache_dir=Path(cache))
-            regions = compute_regions(problem, reach)
+            regions = compute_regions(problem.region_inputs(), reach)
             summary = regions.summary()
             print(
                 f"  {problem.name:<20}"

@@ -82,7 +82,7 @@ def worker(scene: str, seed: int, time: float, planner: str, simplify_time: floa
     from hsplan import planning
     from hsplan.config.data import resolve_scene
     from hsplan.planning import Budget, SimplifyOptions
-    from hsplan.planning.ompl_peers import _OMPLSimplification
+    from hsplan.planning.planners.ompl_peers import _OMPLSimplification
     from hsplan.planning.registry import make_planner
     from hsplan.problem import load_problem
     from hsplan.robot.metric import difference

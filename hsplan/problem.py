@@ -17,6 +17,7 @@ import numpy as np
 from hsplan.config.loading import load_robot_config, load_scene
 from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, GoalUnreachableError, ProblemError, StartInCollisionError
+from hsplan.regions.regions import RegionInputs
 from hsplan.robot.ik import pose_error, solve_ik
 from hsplan.robot.metric import wrap_angle
 from hsplan.robot.model import RobotModel
@@ -71,6 +72,18 @@ class Problem:
     @property
     def wraps(self) -> np.ndarray:
         return self.robot.wraps
+
+    def region_inputs(self) -> RegionInputs:
+        """What region identification reads from this problem
+        (:func:`~hsplan.regions.regions.compute_regions`)."""
+        return RegionInputs(
+            self.name,
+            self.robot,
+            self.checker,
+            self.scene.workspace,
+            self.goal_pose,
+            self.predefined,
+        )
 
     def in_bounds(self, q: np.ndarray) -> bool:
         """Whether q lies within the bounds (wrapping entries are always inside)."""

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hsplan.planning import edges
-from hsplan.planning.edges import INVALID, UNKNOWN, VALID, bisection_level, check_edges
+from hsplan.planning.engine import edges
+from hsplan.planning.engine.edges import INVALID, UNKNOWN, VALID, bisection_level, check_edges
 from hsplan.robot.metric import edge_points
 from tests.scene_checks import scene_problem
 

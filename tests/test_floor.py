@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hsplan.planning import edges
+from hsplan.planning.engine import edges
 from hsplan.robot.metric import edge_points
 from tests.scene_checks import scene_problem
 

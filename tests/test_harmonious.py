@@ -10,16 +10,16 @@ from scipy import stats
 
 from hsplan.errors import ConfigError
 from hsplan.planning import Budget, plan
-from hsplan.planning.goals import MultiGoal
-from hsplan.planning.harmonious_parts import (
+from hsplan.planning.engine.lazyprm import LazyPRMStar
+from hsplan.planning.engine.parts import k_for
+from hsplan.planning.planners.goals import MultiGoal
+from hsplan.planning.planners.harmonious_parts import (
     TAG_BASE,
     TAG_MANIPULATION,
     HarmoniousSampler,
     RegionConnector,
     cell_volumes,
 )
-from hsplan.planning.lazyprm import LazyPRMStar
-from hsplan.planning.parts import k_for
 from hsplan.regions.grid import BaseGrid
 from hsplan.regions.reachability import load_or_build
 from hsplan.regions.regions import compute_regions, save_regions
@@ -128,7 +128,7 @@ def test_region_specific_knn_matches_brute_force() -> None:
 def test_multi_goal_rate_cap_and_validity() -> None:
     problem = scene_problem("p1_table")
     reach, _, _ = load_or_build(problem.robot)
-    regions = compute_regions(problem, reach)
+    regions = compute_regions(problem.region_inputs(), reach)
     assert regions.inverse is not None
     source = MultiGoal(problem, regions.inverse, reach, rho_goal=0.05, max_goals=6)
     engine = LazyPRMStar(
@@ -201,14 +201,17 @@ def test_variants_plan(overrides: dict[str, object]) -> None:
 def test_a_regions_file_skips_identification(tmp_path: Path) -> None:
     problem = scene_problem("p1_table")
     reach, _, _ = load_or_build(problem.robot)
-    path = save_regions(compute_regions(problem, reach), tmp_path / "p1-regions.npz")
+    path = save_regions(
+        compute_regions(problem.region_inputs(), reach), tmp_path / "p1-regions.npz"
+    )
     result = plan(
         problem, "harmonious", Budget(max_samples=800), seed=2, overrides={"regions": str(path)}
     )
     assert result.status.value == "SUCCESS", result.message
     assert result.regions is not None and result.regions.source == str(path)
     other = save_regions(
-        compute_regions(scene_problem("p6_narrow_passage"), reach), tmp_path / "p6.npz"
+        compute_regions(scene_problem("p6_narrow_passage").region_inputs(), reach),
+        tmp_path / "p6.npz",
     )
     with pytest.raises(ConfigError, match="p6_narrow_passage"):
         plan(problem, "harmonious", Budget(max_samples=100), overrides={"regions": str(other)})

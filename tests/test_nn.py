@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hsplan.planning import kdtree
-from hsplan.planning.nn import NearestNeighbors
+from hsplan.planning.engine import kdtree
+from hsplan.planning.engine.nn import NearestNeighbors
 from hsplan.robot.metric import distance
 
 

@@ -15,8 +15,9 @@ from typer.testing import CliRunner
 
 from hsplan.cli import app
 from hsplan.errors import ConfigError
-from hsplan.planning import Budget, PlanStatus, ompl_peers, plan
-from hsplan.planning.ompl_peers import PEERS, ScaledSpace
+from hsplan.planning import Budget, PlanStatus, plan
+from hsplan.planning.planners import ompl_peers
+from hsplan.planning.planners.ompl_peers import PEERS, ScaledSpace
 from hsplan.planning.registry import make_planner, planner_names
 from hsplan.robot.metric import edge_points, path_length
 from tests.scene_checks import scene_problem

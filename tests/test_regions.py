@@ -101,7 +101,7 @@ def test_map_voxels_hold_their_seeds(pr2: RobotModel) -> None:
 def test_reachability_cells_surround_the_target(problems: dict[str, Problem], reach) -> None:  # type: ignore[no-untyped-def]
     for name in ("p1_table", "p3_shelf"):
         problem = problems[name]
-        regions = compute_regions(problem, reach)
+        regions = compute_regions(problem.region_inputs(), reach)
         grid = regions.grid
         cells = np.argwhere((regions.labels & REACHABLE) > 0)
         assert len(cells) > 20, f"{name}: too few reachability cells"
@@ -140,7 +140,7 @@ def test_inverse_reachability_draws_reach_the_target(problems: dict[str, Problem
 
 def test_narrow_passage_of_p6(problems: dict[str, Problem], reach) -> None:  # type: ignore[no-untyped-def]
     problem = problems["p6_narrow_passage"]
-    regions = compute_regions(problem, reach)
+    regions = compute_regions(problem.region_inputs(), reach)
     grid = regions.grid
     narrow = ((regions.labels & NARROW) > 0).any(axis=2)
     xs = grid.x0 + grid.resolution * (np.arange(grid.nx) + 0.5)
@@ -155,7 +155,7 @@ def test_narrow_passage_of_p6(problems: dict[str, Problem], reach) -> None:  # t
 @pytest.mark.parametrize("name", ["p1_table", "p6_narrow_passage"])
 def test_no_narrow_passage_on_open_floor(problems: dict[str, Problem], reach, name: str) -> None:  # type: ignore[no-untyped-def]
     problem = problems[name]
-    regions = compute_regions(problem, reach)
+    regions = compute_regions(problem.region_inputs(), reach)
     grid = regions.grid
     cells = np.argwhere(((regions.labels & NARROW) > 0).any(axis=2))
     assert len(cells), f"{name}: expected narrow-passage cells near obstacles"
@@ -194,7 +194,7 @@ def test_synthetic_doorway(pr2: RobotModel) -> None:
 
 
 def test_regions_file_round_trip(problems: dict[str, Problem], reach, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    regions = compute_regions(problems["p1_table"], reach)
+    regions = compute_regions(problems["p1_table"].region_inputs(), reach)
     path = save_regions(regions, tmp_path / "r.npz")
     again = load_regions(path)
     assert np.array_equal(again.labels, regions.labels)
@@ -317,7 +317,7 @@ def test_base_collision_cells_match_an_exhaustive_check(
     grid = BaseGrid.cover(problem.scene.workspace.x, problem.scene.workspace.y, 0.1, np.pi / 6)
     rng = np.random.default_rng(2)
     cells = np.column_stack([rng.integers(0, n, 600) for n in (grid.nx, grid.ny, grid.nt)])
-    free = base_free_cells(problem, grid, cells, reach.covers())
+    free = base_free_cells(problem.robot, problem.checker, grid, cells, reach.covers())
     # Exhaustive: every body rigid with the base against every obstacle, by coal directly.
     gm, gd = checker.geom_model, checker.geom_data
     rigid = [k for k, g in enumerate(gm.geometryObjects) if g.parentJoint <= 1]

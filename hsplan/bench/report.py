@@ -23,7 +23,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from hsplan import __version__
+from hsplan._version import __version__
 from hsplan.bench.spec import BenchSpec
 from hsplan.io import write_atomic
 

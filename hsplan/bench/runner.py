@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from hsplan import __version__
+from hsplan._version import __version__
 from hsplan.bench.spec import DEFAULT_SIMPLIFY_TIME, BenchSpec, RunKey, run_seed
 
 #: Environment of every worker: one thread each.
@@ -180,7 +180,7 @@ def run_one(task: RunTask, started: Callable[[], None] | None = None) -> dict[st
 
 def _warm_up() -> None:
     """Every planner's compiled kernels, loaded before the run's clock (once per process)."""
-    from hsplan.planning.lazyprm import warm_up
+    from hsplan.planning.engine.lazyprm import warm_up
     from hsplan.regions.regions import warm_up as warm_up_regions
 
     warm_up()

@@ -18,7 +18,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from hsplan import __version__
+from hsplan._version import __version__
 from hsplan.bench.spec import DEFAULT_SIMPLIFY_TIME, BenchSpec, RunKey
 from hsplan.errors import ConfigError
 from hsplan.io import write_atomic

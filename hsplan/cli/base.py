@@ -9,7 +9,7 @@ import typer
 from rich.table import Table as RichTable
 from rich.text import Text
 
-from hsplan import __version__
+from hsplan._version import __version__
 
 EXAMPLES = """\b
 Examples:

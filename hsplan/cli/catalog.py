@@ -9,7 +9,8 @@ import typer
 
 from hsplan.cli.base import Table, app
 from hsplan.cli.output import console, print_json, user_errors
-from hsplan.config.data import copy_examples, scene_catalog
+from hsplan.config.catalog import scene_catalog
+from hsplan.config.data import copy_examples
 
 
 @app.command()

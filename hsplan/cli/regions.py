@@ -153,13 +153,13 @@ def regions(
         with build_progress("reachability map") as progress:
             problem = load_problem(scene_path, seed=seed, cache_dir=cache, progress=progress)
         reach, _, _ = load_or_build(problem.robot, cache_dir=cache)
-        result = compute_regions(problem, reach)
+        result = compute_regions(problem.region_inputs(), reach)
         save_regions(result, grid_file, create_parent=default_out)
         summary = {**result.summary(), "file": str(grid_file)}
         summary_file = grid_file.with_suffix(".json")
         write_atomic(summary_file, json.dumps(summary, indent=2) + "\n")
         if plot is not None:
-            from hsplan.plot import plot_regions
+            from hsplan.figures import plot_regions
 
             plot_regions(problem, result, plot)
         if html is not None:

@@ -18,7 +18,7 @@ from hsplan.cli.output import (
     print_json,
     user_errors,
 )
-from hsplan.config.data import robot_catalog
+from hsplan.config.catalog import robot_catalog
 from hsplan.config.loading import load_robot_config
 from hsplan.errors import ConfigError, HsplanError
 from hsplan.io import not_a_file

@@ -16,7 +16,6 @@ import os
 from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
-from typing import Any
 
 from hsplan.errors import ConfigError
 
@@ -105,26 +104,6 @@ def resolve_scene(reference: str | Path, *, option: str = "SCENE") -> Path:
     )
 
 
-def scene_catalog() -> list[dict[str, str]]:
-    """Name, first sentence of the description, robot and file of every bundled scene."""
-    from hsplan.config.loading import load_yaml_mapping
-
-    rows = []
-    for name, path in bundled_scenes().items():
-        data = load_yaml_mapping(path)
-        description = " ".join(str(data.get("description", "")).split())
-        first = description.split(". ")[0].rstrip(".")
-        rows.append(
-            {
-                "name": name,
-                "description": first,
-                "robot": str(data.get("robot", "")),
-                "file": str(path),
-            }
-        )
-    return rows
-
-
 def copy_examples(destination: Path, *, force: bool = False) -> list[Path]:
     """Copy the bundled ``scenes/`` and ``configs/`` into ``destination`` for editing.
 
@@ -150,25 +129,3 @@ def copy_examples(destination: Path, *, force: bool = False) -> list[Path]:
     for source, target in pairs:
         write_atomic(target, source.read_bytes(), create_parent=True)
     return [target for _, target in pairs]
-
-
-def robot_catalog() -> list[dict[str, Any]]:
-    """Every robot config found: name, DoF, postures, description, file and its folder."""
-    from hsplan.config.loading import load_model
-    from hsplan.config.robot import RobotConfig
-
-    rows = []
-    for name, folder in config_names("robots").items():
-        path = folder.path / "robots" / f"{name}.yaml"
-        config = load_model(path, RobotConfig)
-        rows.append(
-            {
-                "name": name,
-                "dof": config.dof,
-                "description": config.description,
-                "postures": sorted(config.postures),
-                "source": folder.label,
-                "file": str(path),
-            }
-        )
-    return rows

@@ -8,7 +8,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from hsplan.planning.lazyprm import VERIFY_FACTOR, EngineOutcome
+from hsplan.planning.engine.lazyprm import VERIFY_FACTOR, EngineOutcome
 from hsplan.planning.result import Budget, Observer, PlanPath, PlanResult, PlanStatus
 from hsplan.planning.simplify import (
     PathSpace,

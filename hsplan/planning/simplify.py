@@ -2,7 +2,7 @@
 
 What a roadmap or tree hands out is a piecewise-linear path with the detours its vertices
 leave. Every planner's path goes through :func:`simplify_path` before anyone executes it (the
-OMPL peers through OMPL's own ``PathSimplifier`` instead, :mod:`hsplan.planning.ompl_peers`).
+OMPL peers through OMPL's own ``PathSimplifier`` instead, :mod:`hsplan.planning.planners.ompl_peers`).
 It repeats, until its time or round budget ends or a round finds nothing:
 
 1. *Vertex reduction*: waypoint ``i + 1`` is dropped where the straight edge ``i -> i + 2`` is
@@ -25,7 +25,7 @@ Each step draws a batch of candidates and checks together the few most promising
 fit together (largest gain per length of new edge, since a free edge costs its full check),
 then applies those found free. A candidate is free when its
 new waypoints are free and its new edges pass the engine's edge check
-(:func:`hsplan.planning.edges.check_edges`: bisection order, early exit, wrap-aware) at the
+(:func:`hsplan.planning.engine.edges.check_edges`: bisection order, early exit, wrap-aware) at the
 *verification* resolution, a quarter of the planner's: that is the resolution of the final
 re-check every path must pass (:func:`hsplan.planning.plan`), and the engine's own accepted
 paths are confirmed at it too. A path is only ever replaced by a strictly shorter one under
@@ -49,7 +49,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from hsplan.limits import MAX_TIME
-from hsplan.planning import edges
+from hsplan.planning.engine import edges
 from hsplan.robot.drive import Drive
 from hsplan.robot.metric import along, difference, distance, wrap_angle
 

@@ -18,9 +18,9 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from hsplan.config.scene import Workspace
 from hsplan.errors import ConfigError
 from hsplan.io import write_atomic
-from hsplan.problem import Problem
 from hsplan.regions import gvg, models
 from hsplan.regions.grid import BaseGrid
 from hsplan.regions.gvg import generalized_voronoi, occupancy_grid
@@ -28,6 +28,8 @@ from hsplan.regions.inverse import InverseReachability, inverse_reachability
 from hsplan.regions.models import base_cover, sphere_models
 from hsplan.regions.narrow import narrow_passage_cells
 from hsplan.regions.reachability import ReachabilityMap
+from hsplan.robot.model import RobotModel
+from hsplan.world.collision import CollisionChecker
 
 #: Cell labels (bit flags) of the saved grid.
 REACHABLE = 1
@@ -103,6 +105,21 @@ class ManipulationRegions:
         }
 
 
+@dataclass(frozen=True)
+class RegionInputs:
+    """What region identification reads: the robot, its checker (the obstacles), the base's
+    workspace bounds, the target pose and the predefined arm posture q_pre. A
+    :class:`~hsplan.problem.Problem` gives them with
+    :meth:`~hsplan.problem.Problem.region_inputs`."""
+
+    name: str  #: the scene's name, recorded with the regions
+    robot: RobotModel
+    checker: CollisionChecker
+    workspace: Workspace
+    goal_pose: np.ndarray  #: p_goal, 4x4 in the world frame
+    predefined: np.ndarray  #: q_pre [rad]
+
+
 def warm_up() -> None:
     """What region identification computes once per process (the sphere-model kernel, the
     thinning table), done before a planner's clock starts as for the engine's kernels."""
@@ -111,7 +128,8 @@ def warm_up() -> None:
 
 
 def base_free_cells(
-    problem: Problem,
+    robot: RobotModel,
+    checker: CollisionChecker,
     grid: BaseGrid,
     cells: np.ndarray,
     covers: list[tuple[np.ndarray, np.ndarray]] | None = None,
@@ -122,7 +140,6 @@ def base_free_cells(
     their sphere cover touches something; ``cells`` (N, 3) indices. ``covers`` as for
     :func:`~hsplan.regions.models.sphere_models`.
     """
-    checker = problem.checker
     parents = [g.parentJoint for g in checker.geom_model.geometryObjects]
     rigid = [k for k in range(checker.n_robot) if parents[k] <= 1]
     centers = grid.centers()[cells[:, 0], cells[:, 1], cells[:, 2]]
@@ -135,9 +152,7 @@ def base_free_cells(
     pose, obstacle = checker.obstacles_near(centers)
     keep = touching[pose]
     pose, obstacle = pose[keep], obstacle[keep]
-    q = np.concatenate(
-        [np.zeros(3), np.clip(0.0, problem.robot.arm_lower, problem.robot.arm_upper)]
-    )
+    q = np.concatenate([np.zeros(3), np.clip(0.0, robot.arm_lower, robot.arm_upper)])
     bounds = np.flatnonzero(np.diff(pose)) + 1
     for rows in np.split(np.arange(len(pose)), bounds) if len(pose) else ():
         n = int(pose[rows[0]])
@@ -150,27 +165,27 @@ def base_free_cells(
 
 
 def compute_regions(
-    problem: Problem, reach: ReachabilityMap, params: RegionParams | None = None
+    inputs: RegionInputs, reach: ReachabilityMap, params: RegionParams | None = None
 ) -> ManipulationRegions:
-    """R_m for a problem's target pose, predefined posture and obstacles."""
+    """R_m for a target pose, predefined posture and obstacles."""
     params = params or RegionParams()
     rng = np.random.default_rng(params.seed)
     timings: dict[str, float] = {}
-    ws = problem.scene.workspace
+    ws = inputs.workspace
     grid = BaseGrid.cover(ws.x, ws.y, params.resolution, params.theta_resolution)
 
     start = perf_counter()
-    inverse = inverse_reachability(reach, grid, problem.goal_pose, probes=params.probes, rng=rng)
+    inverse = inverse_reachability(reach, grid, inputs.goal_pose, probes=params.probes, rng=rng)
     timings["inverse_reachability"] = perf_counter() - start
 
     start = perf_counter()
-    covers = reach.covers() if len(reach.cover_counts) == problem.robot.geom_model.ngeoms else None
-    s_b, s_m = sphere_models(problem.checker, problem.predefined, covers)
+    covers = reach.covers() if len(reach.cover_counts) == inputs.robot.geom_model.ngeoms else None
+    s_b, s_m = sphere_models(inputs.checker, inputs.predefined, covers)
     timings["sphere_models"] = perf_counter() - start
 
     start = perf_counter()
     candidates = np.argwhere(inverse.scores > 0)
-    free = base_free_cells(problem, grid, candidates, covers)
+    free = base_free_cells(inputs.robot, inputs.checker, grid, candidates, covers)
     blocked = candidates[~free]
     scores = inverse.scores.copy()
     scores[blocked[:, 0], blocked[:, 1], blocked[:, 2]] = 0.0
@@ -183,7 +198,7 @@ def compute_regions(
     low = float(min((s_b.centers[:, 2] - s_b.radii).min(), (s_m.centers[:, 2] - s_m.radii).min()))
     high = float(max((s_b.centers[:, 2] + s_b.radii).max(), (s_m.centers[:, 2] + s_m.radii).max()))
     floor = occupancy_grid(
-        problem.checker.shapes, ws.x, ws.y, params.floor_resolution, (max(low, 0.0), high)
+        inputs.checker.shapes, ws.x, ws.y, params.floor_resolution, (max(low, 0.0), high)
     )
     timings["occupancy"] = perf_counter() - start
 
@@ -193,7 +208,7 @@ def compute_regions(
 
     start = perf_counter()
     narrow = narrow_passage_cells(
-        problem.checker,
+        inputs.checker,
         grid,
         voronoi.points,
         s_b,
@@ -201,7 +216,7 @@ def compute_regions(
         rng,
         voronoi.clearance,
         headings=params.headings,
-        base_shrink=problem.robot.config.region_spheres.max_radius,
+        base_shrink=inputs.robot.config.region_spheres.max_radius,
     )
     timings["narrow_passages"] = perf_counter() - start
 
@@ -210,11 +225,11 @@ def compute_regions(
     labels[narrow] |= NARROW
     timings["total"] = sum(timings.values())
     return ManipulationRegions(
-        problem.name,
+        inputs.name,
         grid,
         labels,
         scores,
-        problem.goal_pose.copy(),
+        inputs.goal_pose.copy(),
         voronoi.points,
         [np.asarray(e) for e in voronoi.edges],
         voronoi.clearance,

@@ -9,17 +9,37 @@ y, never exceeds the configured value whatever the direction of travel.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 
+from hsplan.config.robot import RobotConfig
 from hsplan.errors import RobotModelError
 
-if TYPE_CHECKING:
-    from hsplan.robot.model import RobotModel
+
+class _Joint(Protocol):
+    @property
+    def name(self) -> str: ...
+    @property
+    def pin_id(self) -> int: ...
 
 
-def applied_limits(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+class LimitedRobot(Protocol):
+    """What the limits are computed from (a :class:`~hsplan.robot.model.RobotModel`)."""
+
+    @property
+    def config(self) -> RobotConfig: ...
+    @property
+    def config_path(self) -> Path | None: ...
+    @property
+    def pin_model(self) -> Any: ...
+    @property
+    def arm_joints(self) -> Sequence[_Joint]: ...
+
+
+def applied_limits(robot: LimitedRobot) -> tuple[np.ndarray, np.ndarray]:
     """Velocity [m/s, rad/s] and acceleration [m/s^2, rad/s^2] limits (dof,) each, in the
     order of ``robot.joint_names`` (base x, y, theta, then the arm joints). Computed when the
     robot loads (:attr:`RobotModel.velocity_limits`), so a config asking an arm joint for more

@@ -17,7 +17,7 @@ sample carries the region of its base cell as its tag.
 R_m vertices and its k nearest among the R_b vertices; an R_b sample to its k nearest among all
 (computed exactly as the merge of both sets' k nearest). ``knn="original"`` is plain k-NN.
 
-The multi-goal source of Sec. IV-D is an engine part of its own (:mod:`hsplan.planning.goals`),
+The multi-goal source of Sec. IV-D is an engine part of its own (:mod:`hsplan.planning.planners.goals`),
 shared with the coupled planner.
 """
 
@@ -27,8 +27,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hsplan.planning.nn import NearestNeighbors
-from hsplan.planning.parts import KNearestConnector, UniformSampler, k_for
+from hsplan.planning.engine.nn import NearestNeighbors
+from hsplan.planning.engine.parts import KNearestConnector, UniformSampler, k_for
 from hsplan.regions.grid import BaseGrid
 from hsplan.robot.metric import wrap_angle
 
@@ -158,7 +158,7 @@ class RegionConnector:
 
     An R_b sample's neighbours are a plain k-nearest query. An R_m sample's are the k + 1
     nearest R_m vertices (one is itself) and the k nearest R_b vertices, found in one descent
-    with a heap per region (:func:`~hsplan.planning.kdtree.query_split`): the same answer as
+    with a heap per region (:func:`~hsplan.planning.engine.kdtree.query_split`): the same answer as
     two trees, one per region, at about the cost of one query.
     """
 

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from hsplan.planning.graph import Roadmap, _grown, path_to
+from hsplan.planning.engine.graph import Roadmap, _grown, path_to
 
 INF = np.inf
 #: Relative tolerance under which two keys' first components tie.

@@ -10,7 +10,7 @@ from typing import Protocol
 
 import numpy as np
 
-from hsplan.planning.nn import NearestNeighbors
+from hsplan.planning.engine.nn import NearestNeighbors
 from hsplan.robot.metric import wrap_angle
 
 

@@ -11,8 +11,8 @@ resolution four times finer before it is accepted.
 What keeps it fast when the world grows (a walled flat, where most candidate paths cross a
 wall): an optional edge filter drops, before they enter the roadmap, the candidate edges that
 certainly collide (the base inside a wall, :mod:`hsplan.world.floor`); the candidate path's edges are checked together in bisection order and the check stops
-at the first collision (:mod:`hsplan.planning.edges`); the search is incremental (LPA*,
-:mod:`hsplan.planning.lpastar`), so after the invalid edges are removed, or new vertices
+at the first collision (:mod:`hsplan.planning.engine.edges`); the search is incremental (LPA*,
+:mod:`hsplan.planning.engine.lpastar`), so after the invalid edges are removed, or new vertices
 arrive, it repairs the last search instead of starting over.
 """
 
@@ -25,12 +25,12 @@ from typing import Protocol
 import numpy as np
 
 from hsplan.interrupt import stop_on_signals
-from hsplan.planning import edges, graph, lpastar, nn
-from hsplan.planning.arrays import GrowingArray
-from hsplan.planning.graph import Components, Roadmap
-from hsplan.planning.informed import InformedSampler
-from hsplan.planning.lpastar import IncrementalSearch
-from hsplan.planning.parts import Connector, GoalSource, Sampler
+from hsplan.planning.engine import edges, graph, lpastar, nn
+from hsplan.planning.engine.arrays import GrowingArray
+from hsplan.planning.engine.graph import Components, Roadmap
+from hsplan.planning.engine.informed import InformedSampler
+from hsplan.planning.engine.lpastar import IncrementalSearch
+from hsplan.planning.engine.parts import Connector, GoalSource, Sampler
 from hsplan.planning.result import Budget, CostPoint, Counters, Observer, Progress, StopReason
 from hsplan.robot.drive import Drive
 from hsplan.robot.metric import distance
@@ -130,7 +130,7 @@ class LazyPRMStar:
         self.start = np.asarray(start, dtype=float)
         self.weights = np.asarray(weights, dtype=float)
         self.wraps = np.asarray(wraps, dtype=bool)
-        #: Informed sampling after the first solution (:mod:`hsplan.planning.informed`).
+        #: Informed sampling after the first solution (:mod:`hsplan.planning.engine.informed`).
         self.informed = InformedSampler(sampler, start, weights, wraps) if informed else None
         self.sampler: Sampler = self.informed if self.informed is not None else sampler
         self.connector = connector

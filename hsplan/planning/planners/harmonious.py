@@ -1,7 +1,7 @@
 """The harmonious planner (Kang, Kim and Yoon, IROS 2019; Alg. 1): LazyPRM* with harmonious
 sampling, region-specific k-NN and multiple goal configurations.
 
-It assembles the engine from :mod:`hsplan.planning.harmonious_parts` and the manipulation
+It assembles the engine from :mod:`hsplan.planning.planners.harmonious_parts` and the manipulation
 regions of :mod:`hsplan.regions`. Region identification (inverse reachability, GVG, narrow
 passages) runs on the planner's clock, as in the paper: the budget and every reported time
 include it, and the result reports it separately (``counters.time_regions``). A regions file
@@ -24,8 +24,10 @@ from pydantic import Field
 
 from hsplan.errors import ConfigError
 from hsplan.planning.base import LazyPRMParams, Planner, result_from_outcome
-from hsplan.planning.goals import MultiGoal
-from hsplan.planning.harmonious_parts import (
+from hsplan.planning.engine.lazyprm import LazyPRMStar, warm_up
+from hsplan.planning.engine.parts import SingleGoal, k_rrg_default
+from hsplan.planning.planners.goals import MultiGoal
+from hsplan.planning.planners.harmonious_parts import (
     TAG_BASE,
     TAG_MANIPULATION,
     HarmoniousSampler,
@@ -33,8 +35,6 @@ from hsplan.planning.harmonious_parts import (
     RegionConnector,
     make_connector,
 )
-from hsplan.planning.lazyprm import LazyPRMStar, warm_up
-from hsplan.planning.parts import SingleGoal, k_rrg_default
 from hsplan.planning.result import Budget, Observer, PlanResult, RegionStats
 from hsplan.problem import Problem
 from hsplan.regions.inverse import InverseReachability
@@ -216,7 +216,7 @@ def _identify(
         )
         return regions, inverse
     regions = compute_regions(
-        problem,
+        problem.region_inputs(),
         reach,
         RegionParams(
             resolution=params.region_resolution,

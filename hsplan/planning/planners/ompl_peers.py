@@ -57,10 +57,10 @@ from pydantic import Field, model_validator
 
 from hsplan.errors import ConfigError
 from hsplan.interrupt import StopRequest, stop_on_signals
-from hsplan.planning import edges
 from hsplan.planning.base import Planner, PlannerParams
-from hsplan.planning.goals import goal_set
-from hsplan.planning.lazyprm import VERIFY_FACTOR, warm_up
+from hsplan.planning.engine import edges
+from hsplan.planning.engine.lazyprm import VERIFY_FACTOR, warm_up
+from hsplan.planning.planners.goals import goal_set
 from hsplan.planning.result import (
     Budget,
     CostPoint,

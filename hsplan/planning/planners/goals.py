@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from hsplan.planning.base import LazyPRMParams
-from hsplan.planning.parts import GoalSource, SingleGoal
+from hsplan.planning.engine.parts import GoalSource, SingleGoal
 from hsplan.problem import Problem, goal_attempt
 from hsplan.regions.grid import BaseGrid
 from hsplan.regions.inverse import InverseReachability, inverse_reachability

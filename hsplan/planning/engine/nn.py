@@ -3,7 +3,7 @@
 Coordinates are scaled by the metric weights, so that Eq. 3 becomes the Euclidean distance;
 wrapping entries (theta, continuous joints) become periodic axes of a k-d tree, so that the
 short way round is what the tree measures. The tree is the compiled kernel in
-``hsplan.planning.kdtree``. Insertion is incremental: new points sit in a tail that each
+``hsplan.planning.engine.kdtree``. Insertion is incremental: new points sit in a tail that each
 query scans by brute force, and are merged into a rebuilt tree once the tail holds
 ``max(buffer, 4 sqrt(n))`` points. A rebuild costs O(n log n) (5 ms at 20,000 points, 65 ms at
 150,000) and a tail point costs every query a distance: a tail growing as sqrt(n) balances the
@@ -17,8 +17,8 @@ from functools import cache
 
 import numpy as np
 
-from hsplan.planning import kdtree
-from hsplan.planning.arrays import GrowingArray
+from hsplan.planning.engine import kdtree
+from hsplan.planning.engine.arrays import GrowingArray
 
 #: The tail may hold this many times sqrt(n) points before the tree is rebuilt.
 TAIL_PER_ROOT = 4.0

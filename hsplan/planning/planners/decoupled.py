@@ -4,7 +4,7 @@ the arm at the predefined posture q_pre, then the arm alone with the base at the
 The goal is the problem's goal configuration, resolved from the target's inverse reachability
 map and IK as for every single-goal planner: its base pose is the goal base, its arm the goal
 arm configuration. The stages, each a LazyPRM* run in its own subspace under the same Eq. 3
-metric, edge resolution and checker (a :class:`~hsplan.planning.parts.SubspaceSampler` varies
+metric, edge resolution and checker (a :class:`~hsplan.planning.engine.parts.SubspaceSampler` varies
 only that subspace; k-NN uses the subspace's dimension in k_rrg):
 
 1. ``tuck`` (only when the start arm is not q_pre): the arm from its start posture to q_pre,
@@ -35,9 +35,14 @@ import numpy as np
 from pydantic import Field, PositiveFloat
 
 from hsplan.planning.base import EngineParams, Planner, result_from_outcome
-from hsplan.planning.goals import MultiGoal, multi_goal
-from hsplan.planning.lazyprm import EngineOutcome, LazyPRMStar, warm_up
-from hsplan.planning.parts import KNearestConnector, SingleGoal, SubspaceSampler, k_rrg_default
+from hsplan.planning.engine.lazyprm import EngineOutcome, LazyPRMStar, warm_up
+from hsplan.planning.engine.parts import (
+    KNearestConnector,
+    SingleGoal,
+    SubspaceSampler,
+    k_rrg_default,
+)
+from hsplan.planning.planners.goals import MultiGoal, multi_goal
 from hsplan.planning.result import (
     Budget,
     CostPoint,

@@ -12,9 +12,9 @@ from time import perf_counter
 import numpy as np
 
 from hsplan.planning.base import LazyPRMParams, Planner, result_from_outcome
-from hsplan.planning.goals import goal_source
-from hsplan.planning.lazyprm import LazyPRMStar, warm_up
-from hsplan.planning.parts import KNearestConnector, UniformSampler, k_rrg_default
+from hsplan.planning.engine.lazyprm import LazyPRMStar, warm_up
+from hsplan.planning.engine.parts import KNearestConnector, Sampler, UniformSampler, k_rrg_default
+from hsplan.planning.planners.goals import goal_source
 from hsplan.planning.result import Budget, Observer, PlanResult
 from hsplan.problem import Problem
 
@@ -24,9 +24,16 @@ class CoupledParams(LazyPRMParams):
 
 
 class CoupledPlanner(Planner):
+    """The engine with the plain parts. A planner with a sampler of its own subclasses this and
+    overrides :meth:`sampler` (``examples/custom_sampler.py``)."""
+
     name = "coupled"
     summary = "LazyPRM* with uniform sampling of the full base+arm space (one goal, or multi)"
     Params = CoupledParams
+
+    def sampler(self, problem: Problem) -> Sampler:
+        """Where the roadmap's samples come from: uniform over the problem's bounds."""
+        return UniformSampler(problem.lower, problem.upper, problem.wraps)
 
     def solve(
         self, problem: Problem, budget: Budget, seed: int, observer: Observer | None = None
@@ -43,7 +50,7 @@ class CoupledPlanner(Planner):
             problem.start,
             problem.weights,
             problem.wraps,
-            UniformSampler(problem.lower, problem.upper, problem.wraps),
+            self.sampler(problem),
             KNearestConnector(problem.weights, problem.wraps, k_rrg, params.max_edge),
             goals,
             resolution=params.resolution,

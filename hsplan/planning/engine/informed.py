@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hsplan.planning.parts import Sampler
+from hsplan.planning.engine.parts import Sampler
 from hsplan.robot.metric import distance
 
 
