@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from hsplan.cli import app
 from hsplan.planning import Budget, PlanStatus, SimplifyOptions, plan, planner_names
-from hsplan.planning.lazyprm import VERIFY_FACTOR
+from hsplan.planning.engine.lazyprm import VERIFY_FACTOR
 from hsplan.planning.verify import first_invalid_segment
 from hsplan.problem import Problem, load_problem
 from hsplan.robot.ik import pose_error
@@ -98,13 +98,13 @@ def test_plot_legend_shows_markers_at_the_text_size(
     size, over it), for both plots: vertices by region, and the vertex density."""
     from matplotlib.lines import Line2D
 
-    import hsplan.plot
+    import hsplan.figures
 
     figures = []
-    monkeypatch.setattr(hsplan.plot, "_save_png", lambda fig, path: figures.append(fig))
+    monkeypatch.setattr(hsplan.figures, "_save_png", lambda fig, path: figures.append(fig))
     for planner in ("harmonious", "coupled"):
         result = plan(p1, planner, Budget(max_samples=300), seed=0)
-        hsplan.plot.plot_plan(p1, result, tmp_path / f"{planner}.png")
+        hsplan.figures.plot_plan(p1, result, tmp_path / f"{planner}.png")
     for planner, figure in zip(("harmonious", "coupled"), figures, strict=True):
         legend = figure.axes[0].get_legend()
         texts = [t.get_text() for t in legend.get_texts()]

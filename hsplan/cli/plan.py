@@ -30,10 +30,9 @@ from hsplan.errors import (
 )
 from hsplan.io import check_distinct, check_output, write_atomic
 from hsplan.limits import MAX_RATE, MAX_SAMPLES, MAX_SEED, MAX_TIME
+from hsplan.planning.registry import DEFAULT_PLANNER
 from hsplan.problem import load_problem
 from hsplan.trajectory import DEFAULT_RATE
-
-DEFAULT_PLANNER = "coupled"
 
 
 @app.command()
@@ -222,7 +221,7 @@ def _write_pictures(
     the replay page written, or None (no path: said on stderr)."""
     with interruptible(f"the result {target} is written, the pictures are not"), user_errors():
         if plot is not None:
-            from hsplan.plot import plot_plan
+            from hsplan.figures import plot_plan
 
             plot_plan(problem, result, plot)
         if html is not None and result.path is None:
@@ -331,13 +330,17 @@ def _print_plan(result: Any, target: Path, plot: Path | None, html: Path | None)
 def planners(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")] = False,
 ) -> None:
-    """List the registered planners with their parameters and defaults."""
+    """List the registered planners (built in, and those of installed plugins, with their
+    origin) with their parameters and defaults. A plugin that cannot be used is reported on
+    stderr and skipped."""
     from rich.markup import escape
 
-    from hsplan.planning.registry import planner_catalog
+    from hsplan.planning.registry import planner_catalog, plugin_problems
 
     with user_errors():
         rows = planner_catalog()
+    for problem in plugin_problems():
+        error_console().print(f"warning: {problem}", markup=False)
     if as_json:
         print_json(rows)
         return
@@ -346,6 +349,8 @@ def planners(
         table.add_column(column)
     for row in rows:
         summary = row["summary"]
+        if row["origin"] != "hsplan":
+            summary += f" (plugin: {row['origin']})"
         if row["unavailable"]:
             summary += f" (unavailable: {row['unavailable']})"
         table.add_row(row["name"], "", "", escape(summary))

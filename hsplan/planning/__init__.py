@@ -6,6 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from hsplan.errors import ConfigError
 from hsplan.interrupt import stop_on_signals
 from hsplan.planning.base import Planner
 from hsplan.planning.registry import make_planner, planner_names
@@ -26,7 +27,7 @@ DEFAULT_SIMPLIFY = SimplifyOptions()
 
 def plan(
     problem: Problem,
-    planner: str,
+    planner: str | Planner,
     budget: Budget,
     seed: int = 0,
     overrides: Mapping[str, object] | None = None,
@@ -44,8 +45,20 @@ def plan(
     (``counters.time_simplify``); an interrupted run is not simplified. A budget without a
     time limit (a sample cap alone) makes planning deterministic, and simplification too: it
     then runs on rounds alone (:meth:`SimplifyOptions.without_clock`).
+
+    ``planner`` is a registered name (its parameters: defaults < parameter file <
+    ``overrides``) or a planner instance, which brings its own parameters.
     """
-    instance = make_planner(planner, overrides)
+    if isinstance(planner, Planner):
+        if overrides:
+            raise ConfigError(
+                "overrides are for a planner given by name; a planner instance brings its "
+                "parameters (construct it with them)"
+            )
+        instance = planner
+    else:
+        instance = make_planner(planner, overrides)
+    name = instance.name
     with stop_on_signals():  # one Ctrl-C stops every stage of the planner
         result = instance.solve(problem, budget, seed, observer)
     result = result.model_copy(update=provenance(problem))
@@ -59,7 +72,7 @@ def plan(
                     "status": PlanStatus.INVALID_PATH,
                     "path": None,
                     "final_cost": None,
-                    "message": f"the final re-check rejected {planner}'s path: it {problem_text} "
+                    "message": f"the final re-check rejected {name}'s path: it {problem_text} "
                     "(a planner bug: please report it with the scene and seed)",
                 }
             )

@@ -9,12 +9,15 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
+from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
-from hsplan.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NO_PATH, EXIT_OK
-from hsplan.limits import MAX_SAMPLES, MAX_TIME
+from hsplan.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NO_PATH, EXIT_OK, ConfigError
+from hsplan.io import is_file, not_a_file, write_atomic
+from hsplan.limits import MAX_RESULT_BYTES, MAX_SAMPLES, MAX_TIME
 
 
 class PlanStatus(StrEnum):
@@ -132,6 +135,11 @@ class PlanPath(Record):
     joint_names: list[str]
     waypoints: list[list[float]]
 
+    @property
+    def array(self) -> np.ndarray:
+        """The waypoints as an (n, dof) float array, in the order of ``joint_names``."""
+        return np.asarray(self.waypoints, dtype=float).reshape(len(self.waypoints), -1)
+
 
 class Trajectory(Record):
     """The path timed under the robot's velocity and acceleration limits
@@ -151,6 +159,16 @@ class Trajectory(Record):
     velocity_limits: list[float]  #: (dof,) applied limit of each entry [m/s] or [rad/s]
     acceleration_limits: list[float]  #: (dof,) applied limit of each entry [m/s^2], [rad/s^2]
     duration: float  #: [s]
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(time (n,), positions, velocities, accelerations (n, dof))`` as float arrays."""
+        n = len(self.time)
+        return (
+            np.asarray(self.time, dtype=float),
+            np.asarray(self.positions, dtype=float).reshape(n, -1),
+            np.asarray(self.velocities, dtype=float).reshape(n, -1),
+            np.asarray(self.accelerations, dtype=float).reshape(n, -1),
+        )
 
 
 class RegionStats(Record):
@@ -238,6 +256,66 @@ class PlanResult(Record):
     #: serialised.
     _vertex_xy: Any = PrivateAttr(default=None)
     _vertex_tags: Any = PrivateAttr(default=None)
+
+    @property
+    def solved(self) -> bool:
+        """Whether the run gave a path (SUCCESS, or INTERRUPTED with the best path so far)."""
+        return self.path is not None
+
+    @property
+    def waypoints(self) -> np.ndarray | None:
+        """``path`` as an (n, dof) array (None: no path)."""
+        return self.path.array if self.path is not None else None
+
+    @property
+    def raw_waypoints(self) -> np.ndarray | None:
+        """``raw_path``, the planner's own path before simplification, as an (n, dof) array."""
+        return self.raw_path.array if self.raw_path is not None else None
+
+    @property
+    def costs(self) -> np.ndarray:
+        """The cost trace as a (k, 3) array: time [s], cost, samples of each improvement."""
+        rows = [(p.time, p.cost, p.samples) for p in self.cost_trace]
+        return np.asarray(rows, dtype=float).reshape(len(rows), 3)
+
+    def to_json(self, *, indent: int | None = 2) -> str:
+        """The result as ``hsplan plan`` writes it (:meth:`from_json` reads it back)."""
+        return self.model_dump_json(indent=indent)
+
+    @classmethod
+    def from_json(cls, text: str | bytes, *, source: Path | None = None) -> PlanResult:
+        """A result from its JSON text, validated; a :class:`~hsplan.errors.ConfigError`
+        naming the first bad field otherwise (``source``: the file it came from)."""
+        try:
+            return cls.model_validate_json(text)
+        except ValidationError as exc:
+            first = exc.errors()[0]
+            where = ".".join(str(p) for p in first["loc"]) or "top level"
+            raise ConfigError(
+                f"not a result file of hsplan plan ({exc.error_count()} problems; first at "
+                f"'{where}': {first['msg']})",
+                source=source,
+            ) from None
+
+    def save(self, path: str | Path) -> Path:
+        """Write the result JSON to ``path`` (atomically), as ``hsplan plan --out``."""
+        return write_atomic(Path(path), self.to_json() + "\n")
+
+    @classmethod
+    def load(cls, path: str | Path) -> PlanResult:
+        """A result file written by ``hsplan plan`` (or :meth:`save`), validated."""
+        file = Path(path)
+        if not is_file(file):
+            raise ConfigError(f"result file {file} {not_a_file(file)}")
+        try:
+            if file.stat().st_size > MAX_RESULT_BYTES:
+                raise ConfigError(f"result file {file} is larger than {MAX_RESULT_BYTES} bytes")
+            data = file.read_bytes()
+        except OSError as exc:
+            raise ConfigError(
+                f"result file {file} cannot be read ({exc.strerror or exc})"
+            ) from None
+        return cls.from_json(data, source=file)
 
 
 #: What receives :class:`Progress` snapshots.

@@ -30,7 +30,6 @@ from typing import TYPE_CHECKING, Any
 
 import coal
 import numpy as np
-from pydantic import ValidationError
 
 from hsplan.config.base import content_digest
 from hsplan.config.data import bundled_scenes
@@ -38,7 +37,7 @@ from hsplan.config.loading import load_robot_config, load_scene
 from hsplan.config.scene import Scene
 from hsplan.errors import ConfigError, HsplanError
 from hsplan.io import check_distinct, is_file, not_a_file, write_atomic
-from hsplan.limits import MAX_MAGNITUDE, MAX_RESULT_BYTES
+from hsplan.limits import MAX_MAGNITUDE
 from hsplan.planning.result import PlanResult
 from hsplan.robot.metric import along, difference, wrap_angle
 from hsplan.robot.model import RobotModel
@@ -554,25 +553,8 @@ def regions_page(view: View, regions: ManipulationRegions, start: np.ndarray) ->
 
 
 def load_result(file: Path) -> PlanResult:
-    """A result file written by ``hsplan plan``, validated."""
-    if not is_file(file):
-        raise ConfigError(f"result file {file} {not_a_file(file)}")
-    try:
-        if file.stat().st_size > MAX_RESULT_BYTES:
-            raise ConfigError(f"result file {file} is larger than {MAX_RESULT_BYTES} bytes")
-        data = file.read_bytes()
-    except OSError as exc:
-        raise ConfigError(f"result file {file} cannot be read ({exc.strerror or exc})") from None
-    try:
-        return PlanResult.model_validate_json(data)
-    except ValidationError as exc:
-        first = exc.errors()[0]
-        where = ".".join(str(p) for p in first["loc"]) or "top level"
-        raise ConfigError(
-            f"not a result file of hsplan plan ({exc.error_count()} problems; first at "
-            f"'{where}': {first['msg']})",
-            source=file,
-        ) from None
+    """A result file written by ``hsplan plan``, validated (:meth:`PlanResult.load`)."""
+    return PlanResult.load(file)
 
 
 def view_of(result: PlanResult, scene: Path | None = None) -> View:
@@ -580,6 +562,13 @@ def view_of(result: PlanResult, scene: Path | None = None) -> View:
     the result names (where that file is gone, a bundled scene of the result's scene name:
     results travel between machines), each checked against the result's digests: a scene or
     robot that changed since planning is refused."""
+    candidate = scene_of(result, scene)
+    return _with_robot(result, load_scene(candidate), candidate)
+
+
+def scene_of(result: PlanResult, scene: Path | None = None) -> Path:
+    """The scene file ``result`` was planned on (as :func:`view_of` finds it), checked
+    against the result's scene name and digest."""
     named = Path(result.scene_file) if result.scene_file else None
     if scene is not None:
         if not is_file(scene):
@@ -606,7 +595,7 @@ def view_of(result: PlanResult, scene: Path | None = None) -> View:
         content_digest(loaded),
         "its mesh files",
     )
-    return _with_robot(result, loaded, candidate)
+    return candidate
 
 
 def _with_robot(result: PlanResult, scene: Scene, scene_path: Path) -> View:
