@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest wheel-check venv bench clean
+.PHONY: demo test lint typecheck docs pytest wheel-check venv bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,11 +26,16 @@ demo: $(STAMP)
 	@echo "==> demo done: result $(DEMO).json, trajectory $(DEMO).csv, picture $(DEMO).png, 3D replay $(DEMO).html (open it in a browser)"
 
 lint: $(STAMP)
-	$(BIN)/ruff check hsplan tests benchmarks scripts
-	$(BIN)/ruff format --check hsplan tests benchmarks scripts
+	$(BIN)/ruff check hsplan tests benchmarks scripts examples
+	$(BIN)/ruff format --check hsplan tests benchmarks scripts examples
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
+
+# The documentation site, built strictly (a broken link, anchor or cross-reference fails it);
+# NO_MKDOCS_2_WARNING quiets mkdocs-material's banner about MkDocs 2.0.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir build/site
 
 pytest: $(STAMP)
 	$(BIN)/pytest -q
@@ -38,7 +43,7 @@ pytest: $(STAMP)
 wheel-check: $(STAMP)
 	PYTHON=$(PYTHON) .ci/wheel-check
 
-test: lint typecheck pytest wheel-check
+test: lint typecheck docs pytest wheel-check
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/collision.py
