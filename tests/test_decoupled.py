@@ -9,7 +9,7 @@ import pytest
 
 from hsplan.errors import ConfigError
 from hsplan.planning import Budget, PlanStatus, plan
-from hsplan.planning.parts import SubspaceSampler
+from hsplan.planning.engine.parts import SubspaceSampler
 from hsplan.problem import Problem
 from hsplan.robot.ik import pose_error
 from tests.scene_checks import scene_problem

@@ -9,9 +9,9 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-from hsplan.planning.graph import Components, Roadmap
-from hsplan.planning.lazyprm import LazyPRMStar
-from hsplan.planning.parts import KNearestConnector, SingleGoal, UniformSampler, k_for
+from hsplan.planning.engine.graph import Components, Roadmap
+from hsplan.planning.engine.lazyprm import LazyPRMStar
+from hsplan.planning.engine.parts import KNearestConnector, SingleGoal, UniformSampler, k_for
 from hsplan.planning.result import Budget
 from hsplan.robot.metric import edge_points
 from hsplan.world.collision import CheckStats

@@ -267,7 +267,7 @@ def test_a_path_failing_the_recheck_is_invalid_path(
     pr2: object, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from hsplan.planning import Budget, PlanStatus, plan
-    from hsplan.planning.coupled import CoupledPlanner
+    from hsplan.planning.planners.coupled import CoupledPlanner
     from hsplan.problem import load_problem
 
     problem = load_problem(SCENES / "p1_table.yaml", seed=0)

@@ -1,4 +1,4 @@
-"""Informed sampling (hsplan.planning.informed): the informed set of the wrapped Eq. 3 metric,
+"""Informed sampling (hsplan.planning.engine.informed): the informed set of the wrapped Eq. 3 metric,
 the sampler keeping only states inside it, and the engine with it on."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from hsplan.planning import Budget, PlanStatus, plan
-from hsplan.planning.informed import InformedSampler
-from hsplan.planning.parts import UniformSampler
+from hsplan.planning.engine.informed import InformedSampler
+from hsplan.planning.engine.parts import UniformSampler
 from hsplan.robot.metric import distance
 from tests.scene_checks import scene_problem
 

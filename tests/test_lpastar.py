@@ -7,8 +7,8 @@ import itertools
 import numpy as np
 import pytest
 
-from hsplan.planning.graph import Roadmap
-from hsplan.planning.lpastar import IncrementalSearch
+from hsplan.planning.engine.graph import Roadmap
+from hsplan.planning.engine.lpastar import IncrementalSearch
 
 
 class Scenario:
