@@ -61,6 +61,7 @@ def plan(
     trajectory: bool = True,
     rate: float = DEFAULT_RATE,
     observer: Observer | None = None,
+    roadmap: str | Path | None = None,
 ) -> PlanResult:
     """Plan a problem (or a scene name or file, loaded with ``seed``) as ``hsplan plan`` does.
 
@@ -79,6 +80,8 @@ def plan(
         trajectory: time the path under the robot's limits into ``result.trajectory``.
         rate: the trajectory's sampling rate [Hz].
         observer: called with a :class:`~hsplan.planning.result.Progress` after every batch.
+        roadmap: a roadmap file (``--roadmap``): started from if it exists, then written with
+            this run's roadmap (planners on the LazyPRM* engine).
 
     Returns:
         The typed result: ``status``, ``path`` (``waypoints`` as an array), ``final_cost``,
@@ -94,7 +97,18 @@ def plan(
         cost=cost,
     )
     options = SimplifyOptions() if simplify is True else simplify or None
-    result = run_plan(problem, planner, budget, seed, params, observer, options)
+    if roadmap is None:
+        result = run_plan(problem, planner, budget, seed, params, observer, options)
+    else:
+        from hsplan.planning.registry import make_planner
+        from hsplan.planning.roadmaps import keep_file, recall_file
+
+        instance = planner if isinstance(planner, Planner) else make_planner(planner, params)
+        if isinstance(planner, Planner) and params:
+            raise ConfigError("params are for a planner given by name")
+        memory = recall_file(Path(roadmap), problem, instance)
+        result = run_plan(problem, instance, budget, seed, None, observer, options, memory)
+        keep_file(Path(roadmap), result, problem, instance)
     if trajectory and result.status is PlanStatus.SUCCESS:
         from hsplan.trajectory.timed import add_trajectory
 

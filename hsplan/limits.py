@@ -30,6 +30,12 @@ MAX_YAML_NODES = 1_000_000
 #: with them (1,000 small boxes: 3 s and 0.85 GB; 3,000: 28 s and 2.5 GB), so many more
 #: would exhaust a workstation.
 MAX_OBSTACLES = 100_000
+#: Alternative poses of one goal, and steps of one task.
+MAX_ALTERNATIVES = 64
+MAX_TASK_STEPS = 32
+#: A roadmap file (--roadmap): its size and vertices.
+MAX_ROADMAP_BYTES = 2 * 2**30
+MAX_ROADMAP_VERTICES = 5_000_000
 #: Most cells of any grid built over the workspace (regions, floor, GVG).
 MAX_GRID_CELLS = 50_000_000
 

@@ -15,12 +15,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hsplan.config.loading import load_robot_config, load_scene
-from hsplan.config.scene import Scene
+from hsplan.config.scene import Goal, Scene, TaskStep
 from hsplan.errors import ConfigError, GoalUnreachableError, ProblemError, StartInCollisionError
 from hsplan.regions.regions import RegionInputs
 from hsplan.robot.ik import pose_error, solve_ik
 from hsplan.robot.metric import wrap_angle
 from hsplan.robot.model import RobotModel
+from hsplan.robot.targets import TargetRegion, target_region
 from hsplan.world.collision import CollisionChecker
 from hsplan.world.shapes import build_shapes
 
@@ -60,6 +61,9 @@ class Problem:
     goal: np.ndarray  #: a collision-free configuration reaching goal_pose
     predefined: np.ndarray  #: q_pre, the predefined arm posture [rad]
     goal_resolution: GoalResolution
+    #: the poses the goal accepts (goal_pose is its first); one pose for an exact target
+    target: TargetRegion
+    step: str = "goal"  #: the task step planned (a one-target scene: "goal")
 
     @property
     def name(self) -> str:
@@ -83,6 +87,70 @@ class Problem:
             self.scene.workspace,
             self.goal_pose,
             self.predefined,
+            tuple(self.target.representatives()),
+        )
+
+    def for_step(
+        self,
+        step: TaskStep,
+        start: np.ndarray,
+        *,
+        seed: int = 0,
+        cache_dir: Path | None = None,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> Problem:
+        """This problem with another target: ``step``'s goal (a pose or region), its held arm
+        posture as q_pre, from ``start`` (the previous step's end). The world, robot and
+        checker stay; the goal configuration is resolved again (``seed``)."""
+        path = self.scene_path
+        field = "goal" if self.scene.task is None else f"task[{self.scene.steps.index(step)}]"
+        predefined = self.predefined
+        fallback = self.robot.posture(self.scene.predefined_posture)  # the IK seed of last resort
+        if step.hold is not None:
+            fallback = self.robot.posture(step.hold, source=path, field=f"{field}.hold")
+            predefined = np.where(self.robot.wraps[3:], wrap_angle(fallback), fallback)
+        goal = step.goal
+        goal_field = "goal" if self.scene.task is None else f"{field}.goal"
+        region = target_region(goal)
+        gx, gy = goal.position[:2]
+        reach = self.checker.reach_radius
+        wx, wy = self.scene.workspace.x, self.scene.workspace.y
+        if not (wx[0] - reach <= gx <= wx[1] + reach and wy[0] - reach <= gy <= wy[1] + reach):
+            raise ProblemError(
+                f"field '{goal_field}.position': target ({gx:.3g}, {gy:.3g}) lies outside the "
+                f"workspace x {list(wx)}, y {list(wy)} by more than the robot's reach "
+                f"({reach:.2f} m)",
+                source=path,
+            )
+        rng = np.random.default_rng(seed)
+        reach_map = None
+        if goal.configuration is None:
+            from hsplan.regions.reachability import load_or_build
+
+            reach_map, _, _ = load_or_build(self.robot, cache_dir=cache_dir, progress=progress)
+        q, resolution = resolve_goal(
+            goal,
+            self.scene,
+            self.robot,
+            self.checker,
+            region,
+            self.lower,
+            self.upper,
+            rng,
+            path,
+            reach=reach_map,
+            field=goal_field,
+            fallback=fallback,
+        )
+        return replace(
+            self,
+            start=np.asarray(start, dtype=float),
+            goal_pose=region.nominal.copy(),
+            goal=q,
+            predefined=predefined,
+            goal_resolution=resolution,
+            target=region,
+            step=step.name,
         )
 
     def in_bounds(self, q: np.ndarray) -> bool:
@@ -146,28 +214,22 @@ def build_problem(
             f"field 'start': the start configuration collides: {pairs}{more}", source=path
         )
 
-    goal_pose = scene.goal.pose()
-    gx, gy = scene.goal.position[:2]
-    reach = checker.reach_radius
-    wx, wy = scene.workspace.x, scene.workspace.y
-    if not (wx[0] - reach <= gx <= wx[1] + reach and wy[0] - reach <= gy <= wy[1] + reach):
-        raise ProblemError(
-            f"field 'goal.position': target ({gx:.3g}, {gy:.3g}) lies outside the workspace "
-            f"x {list(wx)}, y {list(wy)} by more than the robot's reach ({reach:.2f} m)",
-            source=path,
-        )
-    rng = np.random.default_rng(seed)
-    reach_map = None
-    if scene.goal.configuration is None:
-        from hsplan.regions.reachability import load_or_build
-
-        reach_map, _, _ = load_or_build(robot, cache_dir=cache_dir, progress=progress)
-    goal, resolution = resolve_goal(
-        scene, robot, checker, goal_pose, lower, upper, rng, path, reach=reach_map
+    problem = Problem(
+        scene,
+        path,
+        robot,
+        checker,
+        lower,
+        upper,
+        start,
+        np.eye(4),
+        start,
+        predefined,
+        GoalResolution("explicit", 0, 0, 0.0, 0.0, 0.0),
+        TargetRegion.exact(np.eye(4)),
     )
-    return Problem(
-        scene, path, robot, checker, lower, upper, start, goal_pose, goal, predefined, resolution
-    )
+    first = scene.steps[0]
+    return problem.for_step(first, start, seed=seed, cache_dir=cache_dir, progress=progress)
 
 
 def with_arm_posture(
@@ -238,10 +300,11 @@ def _check_bounds(
 
 
 def resolve_goal(
+    goal: Goal,
     scene: Scene,
     robot: RobotModel,
     checker: CollisionChecker,
-    goal_pose: np.ndarray,
+    target: TargetRegion,
     lower: np.ndarray,
     upper: np.ndarray,
     rng: np.random.Generator,
@@ -249,68 +312,75 @@ def resolve_goal(
     *,
     reach: ReachabilityMap | None = None,
     base_samples: int = 300,
+    field: str = "goal",
+    fallback: np.ndarray | None = None,
 ) -> tuple[np.ndarray, GoalResolution]:
-    """A collision-free goal configuration reaching ``goal_pose`` within 1 mm / 0.01 rad.
+    """A collision-free goal configuration reaching ``target`` (its pose within 1 mm / 0.01
+    rad, or a pose of its region).
 
     An explicit ``goal.configuration`` is validated and used as is; otherwise base poses are
-    drawn from the target's inverse reachability map (Sec. IV-A) and the arm is solved by IK,
-    seeded with the map's sample for that pose, then random restarts.
+    drawn from the target's inverse reachability map (Sec. IV-A; for a region, that of its
+    representatives) and the arm is solved by IK, seeded with the map's sample for that pose,
+    then random restarts. ``field`` names the goal in messages; ``fallback`` is the arm seed
+    where the map has none (default: the scene's predefined posture).
     """
     start = perf_counter()
-    if scene.goal.configuration is not None:
-        goal = np.asarray(scene.goal.configuration, dtype=float)
-        if len(goal) != robot.dof:
+    if goal.configuration is not None:
+        q = np.asarray(goal.configuration, dtype=float)
+        if len(q) != robot.dof:
             raise ConfigError(
-                f"field 'goal.configuration': {len(goal)} values, expected {robot.dof} "
+                f"field '{field}.configuration': {len(q)} values, expected {robot.dof} "
                 f"({', '.join(robot.joint_names)})",
                 source=path,
             )
-        goal[robot.wraps] = wrap_angle(goal[robot.wraps])
-        _check_bounds(goal, robot, lower, upper, path, "goal.configuration")
-        pos, rot = pose_error(robot.ee_pose(goal), goal_pose)
+        q[robot.wraps] = wrap_angle(q[robot.wraps])
+        _check_bounds(q, robot, lower, upper, path, f"{field}.configuration")
+        pos, rot = pose_error(robot.ee_pose(q), target.nominal)
         if pos > GOAL_POSITION_TOLERANCE or rot > GOAL_ORIENTATION_TOLERANCE:
             raise GoalUnreachableError(
-                f"field 'goal.configuration': it places the end effector {pos * 1000:.1f} mm / "
-                f"{rot:.3f} rad away from the target pose (tolerance 1 mm / 0.01 rad)",
+                f"field '{field}.configuration': it places the end effector {pos * 1000:.1f} mm"
+                f" / {rot:.3f} rad away from the target pose (tolerance 1 mm / 0.01 rad)",
                 source=path,
             )
-        report = checker.report(goal)
+        report = checker.report(q)
         if not report.free:
             pairs = report.named()
             raise GoalUnreachableError(
-                f"field 'goal.configuration': it collides: {pairs}", source=path
+                f"field '{field}.configuration': it collides: {pairs}", source=path
             )
-        return goal, GoalResolution("explicit", 0, 0, perf_counter() - start, pos, rot)
+        return q, GoalResolution("explicit", 0, 0, perf_counter() - start, pos, rot)
 
     from hsplan.regions.grid import BaseGrid
-    from hsplan.regions.inverse import inverse_reachability
+    from hsplan.regions.inverse import region_inverse_reachability
 
     if reach is None:
         raise GoalUnreachableError(
             "goal resolution needs the robot's reachability map", source=path
         )
     grid = BaseGrid.cover(scene.workspace.x, scene.workspace.y, 0.1, np.pi / 6)
-    inverse = inverse_reachability(reach, grid, goal_pose, rng=rng)
+    inverse = region_inverse_reachability(reach, grid, target.representatives(), rng=rng)
+    kind = "target pose" if target.is_exact else "target region"
     if not inverse.reachable.any():
         raise GoalUnreachableError(
-            f"field 'goal': the target pose (position {list(scene.goal.position)}) is outside the "
+            f"field '{field}': the {kind} (position {list(goal.position)}) is outside the "
             "arm's reachability map from every base pose in the workspace; move the target or "
-            "give goal.configuration explicitly",
+            f"give {field}.configuration explicitly",
             source=path,
         )
-    fallback = robot.posture(scene.predefined_posture)
+    if fallback is None:
+        fallback = robot.posture(scene.predefined_posture)
     for sample in range(1, base_samples + 1):
-        q = goal_attempt(robot, checker, goal_pose, reach, inverse, rng, fallback)
-        if q is not None:
-            pos, rot = pose_error(robot.ee_pose(q), goal_pose)
-            return q, GoalResolution(
+        found = goal_attempt(robot, checker, target, reach, inverse, rng, fallback)
+        if found is not None:
+            pos, rot, _ = target.error(robot.ee_pose(found))
+            return found, GoalResolution(
                 "reachability", sample, sample, perf_counter() - start, pos, rot
             )
     raise GoalUnreachableError(
-        f"field 'goal': no collision-free configuration reaches the target pose "
-        f"(position {list(scene.goal.position)}) from {base_samples} base poses drawn from its "
+        f"field '{field}': no collision-free configuration reaches the {kind} "
+        f"(position {list(goal.position)}) from {base_samples} base poses drawn from its "
         f"inverse reachability map ({int(inverse.reachable.sum())} reachable base cells); move "
-        "the target or the obstacles, or give goal.configuration explicitly",
+        f"the target or the obstacles, or give {field}.configuration explicitly",
         source=path,
     )
 
@@ -318,7 +388,7 @@ def resolve_goal(
 def goal_attempt(
     robot: RobotModel,
     checker: CollisionChecker,
-    goal_pose: np.ndarray,
+    target: TargetRegion,
     reach: ReachabilityMap,
     inverse: InverseReachability,
     rng: np.random.Generator,
@@ -326,10 +396,13 @@ def goal_attempt(
 ) -> np.ndarray | None:
     """One try at a goal configuration: a base pose drawn from the target's inverse
     reachability, IK seeded with the map's arm sample there (``fallback_arm`` where the map
-    has none), kept if it reaches ``goal_pose`` within 1 mm / 0.01 rad and is collision-free.
+    has none), kept if it reaches the target within 1 mm / 0.01 rad and is collision-free.
 
-    Goal resolution repeats this until it succeeds; multi-goal planners call it during
-    planning, so that every goal configuration is drawn the same way.
+    For a region: the base is drawn from the representatives' inverse reachability, one
+    representative the map reaches from there is picked, a pose of the region near it drawn,
+    and the base moved with it (:meth:`~hsplan.robot.targets.TargetRegion.draw`). Goal
+    resolution repeats this until it succeeds; multi-goal planners call it during planning,
+    so that every goal configuration is drawn the same way.
     """
     from hsplan.regions.grid import target_in_base
 
@@ -337,13 +410,32 @@ def goal_attempt(
     if not len(drawn):
         return None
     base = drawn[0]
-    _, row = reach.lookup(target_in_base(base[None], goal_pose))
+    if target.is_exact:
+        pose = target.nominal
+    else:
+        representatives = target.representatives()
+        rows = [reach.lookup(target_in_base(base[None], r))[1][0] for r in representatives]
+        reached = [k for k, row in enumerate(rows) if row >= 0] or list(range(len(rows)))
+        k = int(reached[rng.integers(len(reached))])
+        pose, motion, pivot = target.draw(rng, k)
+        base = _moved(base, pivot, motion)
+    _, row = reach.lookup(target_in_base(base[None], pose))
     seed_arm = reach.seeds[row[0]] if row[0] >= 0 else fallback_arm
-    result = solve_ik(robot, base, goal_pose, rng, seed_arm=seed_arm, attempts=2)
+    result = solve_ik(robot, base, pose, rng, seed_arm=seed_arm, attempts=2)
     if not result.success:
         return None
     q = result.configuration
-    pos, rot = pose_error(robot.ee_pose(q), goal_pose)
+    pos, rot = pose_error(robot.ee_pose(q), pose)
     if pos <= GOAL_POSITION_TOLERANCE and rot <= GOAL_ORIENTATION_TOLERANCE and checker.is_free(q):
         return q
     return None
+
+
+def _moved(base: np.ndarray, pivot: np.ndarray, motion: np.ndarray) -> np.ndarray:
+    """``base`` (x, y, theta) turned by ``motion[2]`` about ``pivot`` (x, y), then shifted by
+    ``motion[:2]``."""
+    c, s = np.cos(motion[2]), np.sin(motion[2])
+    dx, dy = base[0] - pivot[0], base[1] - pivot[1]
+    x = pivot[0] + c * dx - s * dy + motion[0]
+    y = pivot[1] + s * dx + c * dy + motion[1]
+    return np.array([x, y, float(wrap_angle(np.asarray(base[2] + motion[2])))])

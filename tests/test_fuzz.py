@@ -45,6 +45,8 @@ COMMAND_LINES = round(120 * SCALE)
 RESULT_DOCS = round(200 * SCALE)
 WORLD_DOCS = round(120 * SCALE)
 BENCH_DOCS = round(60 * SCALE)
+TASK_DOCS = round(60 * SCALE)
+ROADMAP_FILES = round(60 * SCALE)
 #: Base scenes: small rooms (the house takes longer to load when a mutant stays valid).
 BASES = ["p1_table", "p3_shelf", "p5_bad_posture", "p6_narrow_passage"]
 ROBOT = ROOT / "configs" / "robots" / "pr2_right_arm.yaml"
@@ -416,6 +418,106 @@ def test_mutated_bench_documents(data: st.DataObject, workdir: Path) -> None:
     except HsplanError as exc:
         said = str(exc)
         assert any(n in said for n in ("bench.yaml", "postures", "entry", "scene")), said
+
+
+#: Problem 1 as a task: the pick with its goal configuration written out, then a place
+#: region (a box, a rotation tolerance, a free axis, an alternative).
+PLACE_REGION: dict[str, Any] = {
+    "position": [1.67, -0.4, 0.8],
+    "orientation": {"rpy": [0.0, 0.0, 0.0]},
+    "tolerance": {"position": [0.05, 0.05, 0.0], "rotation": 0.1},
+    "free_axis": {"direction": [0, 0, 1], "point": [1.75, -0.4, 0.8]},
+    "alternatives": [{"position": [1.67, 0.4, 0.8], "orientation": {"rpy": [0.0, 0.0, 0.0]}}],
+}
+
+
+@settings(max_examples=TASK_DOCS)
+@given(data=st.data())
+def test_mutated_task_documents(
+    data: st.DataObject, workdir: Path, scenes: list[dict[str, Any]]
+) -> None:
+    """Scenes with a task and goal regions, mutated: validated (every step's goal resolved)
+    or refused naming the file."""
+    base = copy.deepcopy(scenes[0])
+    pick = base.pop("goal")
+    base["task"] = [
+        {"name": "pick", "goal": pick},
+        {"name": "place", "hold": "tucked", "goal": copy.deepcopy(PLACE_REGION)},
+    ]
+    doc = data.draw(mutants([base]))
+    path = workdir / "task.yaml"
+    path.write_text(_dump(doc), encoding="utf-8")
+    TRIED["task documents"] += 1
+    _check(runner.invoke(app, ["validate", str(path)]), str(path))
+
+
+@pytest.fixture(scope="module")
+def roadmap_file(workdir: Path) -> Path:
+    """A small roadmap of problem 1 (``plan --roadmap``)."""
+    path = workdir / "p1-roadmap.npz"
+    done = runner.invoke(
+        app,
+        [
+            "plan",
+            "p1_table",
+            "--max-samples",
+            "60",
+            "--quiet",
+            "--no-trajectory",
+            "--raw",
+            "--roadmap",
+            str(path),
+            "--out",
+            str(workdir / "roadmap-run.json"),
+        ],
+    )
+    assert done.exit_code in (0, 1), done.stderr
+    return path
+
+
+ODD_ARRAYS = st.sampled_from(
+    [
+        np.zeros((0,)),
+        np.arange(6, dtype=np.int64).reshape(3, 2),
+        np.array([[5, 1]], dtype=np.int64),
+        np.array([[-1, 2]], dtype=np.int64),
+        np.array([[0, 10**9]], dtype=np.int64),
+        np.full((2, 10), np.nan),
+        np.ones((2, 9)),
+        np.array([True, False]),
+        np.array([-1.0]),
+        np.array("not json"),
+        np.array(json.dumps({"format": "hsplan-roadmap", "version": 2})),
+        np.array(json.dumps({"format": "hsplan-roadmap", "version": 1, "guard": {}})),
+    ]
+)
+
+
+@settings(max_examples=ROADMAP_FILES)
+@given(data=st.data())
+def test_damaged_roadmap_files(data: st.DataObject, workdir: Path, roadmap_file: Path) -> None:
+    """``plan --roadmap`` with a roadmap file cut short, spliced with bytes, or with one of
+    its arrays (or its header) replaced: planned from, or refused naming the file."""
+    raw = roadmap_file.read_bytes()
+    path = workdir / "damaged.npz"
+    if data.draw(st.booleans()):
+        at = data.draw(st.integers(0, len(raw)))
+        kept = raw[at:] if data.draw(st.booleans()) else b""
+        path.write_bytes(raw[:at] + data.draw(st.binary(max_size=16)) + kept)
+    else:
+        with np.load(roadmap_file) as archive:
+            arrays = {k: archive[k] for k in archive.files}
+        name = data.draw(st.sampled_from([*sorted(arrays), "extra"]))
+        if data.draw(st.booleans()):
+            arrays.pop(name, None)
+        else:
+            arrays[name] = data.draw(ODD_ARRAYS)
+        with path.open("wb") as out:
+            np.savez(out, **arrays)
+    TRIED["roadmap files"] += 1
+    args = ["plan", "p1_table", "--max-samples", "30", "--quiet", "--no-trajectory", "--raw"]
+    result = runner.invoke(app, [*args, "--roadmap", str(path), "--out", str(workdir / "rm.json")])
+    _check(result, str(path))
 
 
 def test_enough_inputs_were_tried() -> None:

@@ -39,7 +39,17 @@ LAYERS = {
 }
 
 #: Inside planning: the engine knows no planner, and the planners know no registry.
-PLANNING = {"engine": 0, "result": 0, "verify": 0, "simplify": 1, "base": 1, "planners": 2}
+PLANNING = {
+    "engine": 0,
+    "result": 0,
+    "verify": 0,
+    "simplify": 1,
+    "base": 1,
+    "planners": 2,
+    "run": 2,
+    "tasks": 2,
+    "roadmaps": 2,
+}
 
 
 def _modules(package: Path = PACKAGE) -> dict[str, Path]:

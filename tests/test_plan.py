@@ -10,6 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hsplan.cli import app
+from hsplan.config.scene import Scene
 from hsplan.planning import Budget, PlanStatus, SimplifyOptions, plan, planner_names
 from hsplan.planning.engine.lazyprm import VERIFY_FACTOR
 from hsplan.planning.verify import first_invalid_segment
@@ -163,6 +164,14 @@ def test_planners_lists_parameters() -> None:
     assert rows["coupled"]["parameters"]["resolution"]["value"] == 0.01
 
 
+def _content(scene: Scene) -> str:
+    """A scene's content digest as results record it (its default-valued new fields left
+    out: :meth:`Scene.digest_exclude`)."""
+    from hsplan.config.base import content_digest
+
+    return content_digest(scene, exclude=scene.digest_exclude())
+
+
 def test_a_result_names_what_was_planned(tmp_path: Path) -> None:
     """Scene and robot files and content digests, for replaying a result later: the digest
     ignores comments and layout and changes with any value."""
@@ -179,7 +188,7 @@ def test_a_result_names_what_was_planned(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.stderr
     data = json.loads(out.read_text())
     assert data["scene_file"] == str(scene.resolve())
-    assert data["scene_sha256"] == content_digest(load_scene(scene))
+    assert data["scene_sha256"] == _content(load_scene(scene))
     config, config_path = load_robot_config("pr2_right_arm")
     assert data["robot_file"] == str(config_path.resolve())
     robot = RobotModel(config, config_path)
@@ -191,8 +200,8 @@ def test_a_result_names_what_was_planned(tmp_path: Path) -> None:
     assert robot.digest() == content_digest(config, files, config.digest_exclude)
     assert robot.digest() != content_digest(config, exclude=config.digest_exclude)
     scene.write_text("# a comment\n" + scene.read_text())
-    assert content_digest(load_scene(scene)) == data["scene_sha256"]
+    assert _content(load_scene(scene)) == data["scene_sha256"]
     scene.write_text(
         scene.read_text().replace("position: [1.9, 0.0, 0.7]", "position: [1.8, 0.0, 0.7]")
     )
-    assert content_digest(load_scene(scene)) != data["scene_sha256"]
+    assert _content(load_scene(scene)) != data["scene_sha256"]

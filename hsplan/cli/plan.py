@@ -83,6 +83,15 @@ def plan(
         Path | None,
         typer.Option("--html", help="Also write a 3D replay page (as `hsplan replay`)."),
     ] = None,
+    roadmap: Annotated[
+        Path | None,
+        typer.Option(
+            "--roadmap",
+            help="Start from the roadmap in FILE if it exists (made in the same world, robot "
+            "and engine settings; another target is fine) and save this run's roadmap there "
+            "(coupled, harmonious).",
+        ),
+    ] = None,
     simplify_time: Annotated[
         float,
         typer.Option(
@@ -130,7 +139,8 @@ def plan(
     """
     from hsplan.planning import Budget, PlanResult, PlanStatus, SimplifyOptions
     from hsplan.planning import plan as run_plan
-    from hsplan.planning.registry import parse_overrides, resolve_params
+    from hsplan.planning.registry import make_planner, parse_overrides, resolve_params
+    from hsplan.planning.roadmaps import keep_file, recall_file
 
     with user_errors():
         scene_path = resolve_scene(scene)
@@ -145,6 +155,8 @@ def plan(
         simplify = None if raw else SimplifyOptions(time=simplify_time, smooth=smooth)
         if out is not None:
             check_output(out, "--out")
+        if roadmap is not None:
+            check_output(roadmap, "--roadmap")
         if plot is not None:
             check_output(plot, "--plot")
         if html is not None:
@@ -152,7 +164,7 @@ def plan(
 
             check_output(html, "--html")
             require_viewer()
-        pictures = {"--plot": plot, "--html": html}
+        pictures = {"--plot": plot, "--html": html, "--roadmap": roadmap}
         check_distinct({"--out": out, **pictures}, {"the scene file": scene_path})
     with interruptible("stopped before a path was found; nothing written"):
         try:
@@ -196,8 +208,12 @@ def plan(
             live = live_planning(
                 title, budget.time, budget.max_samples, enabled=not (quiet or as_json)
             )
+            instance = make_planner(planner, overrides)
+            memory = recall_file(roadmap, problem, instance) if roadmap is not None else None
             with live as observer:
-                result = run_plan(problem, planner, budget, seed, overrides, observer, simplify)
+                result = run_plan(problem, instance, budget, seed, None, observer, simplify, memory)
+            if roadmap is not None:
+                keep_file(roadmap, result, problem, instance)
             if not no_trajectory and result.status is PlanStatus.SUCCESS:
                 from hsplan.trajectory.timed import add_trajectory
 
@@ -278,6 +294,20 @@ def _print_plan(result: Any, target: Path, plot: Path | None, html: Path | None)
         out.print(
             f"  trajectory: {t.duration:.2f} s, {len(t.time)} samples (timed in "
             f"{c.time_trajectory:.2f} s)",
+            markup=False,
+        )
+    for step in result.steps or []:
+        found = (
+            f"first path {step.initial_solution_time:.2f} s, cost {step.raw_cost:.3f} -> "
+            f"{step.final_cost:.3f}"
+            if step.final_cost is not None and step.initial_solution_time is not None
+            else "no path"
+        )
+        share = f" of {step.budget.time:.2f} s" if step.budget.time is not None else ""
+        recalled = f", {step.counters.recalled} vertices kept" if step.counters.recalled else ""
+        out.print(
+            f"  step {step.name}: {step.status.value} at {step.started:.2f} s, {found}, "
+            f"{step.time:.2f} s{share}{recalled}",
             markup=False,
         )
     for stage in result.stages or []:

@@ -30,10 +30,13 @@ from hsplan.problem import Problem, build_problem
 from hsplan.robot.model import RobotModel
 
 
-def problem_summary(problem: Problem, seconds: float) -> dict[str, Any]:
-    """What ``hsplan validate`` reports for one scene (JSON-ready)."""
+def problem_summary(
+    problem: Problem, seconds: float, steps: list[Problem] | None = None
+) -> dict[str, Any]:
+    """What ``hsplan validate`` reports for one scene (JSON-ready); ``steps``: every step of
+    a task, the first being ``problem``."""
     goal = problem.goal_resolution
-    return {
+    record = {
         "scene": problem.name,
         "file": str(problem.scene_path) if problem.scene_path else None,
         "robot": problem.robot.name,
@@ -51,6 +54,17 @@ def problem_summary(problem: Problem, seconds: float) -> dict[str, Any]:
         "joint_names": problem.robot.joint_names,
         "seconds": seconds,
     }
+    if steps is not None:
+        record["steps"] = [
+            {
+                "name": step.step,
+                "goal_method": step.goal_resolution.method,
+                "goal_base_samples": step.goal_resolution.base_samples,
+                "goal": step.goal.tolist(),
+            }
+            for step in steps
+        ]
+    return record
 
 
 @app.command()
@@ -69,7 +83,8 @@ def validate(
         bool, typer.Option("--json", help="Print JSON instead of a summary.")
     ] = False,
 ) -> None:
-    """Load each scene and its robot, check the start and resolve the goal."""
+    """Load each scene and its robot, check the start and resolve the goal (of every step of
+    a task)."""
     robots: dict[Path, RobotModel] = {}
     records: list[dict[str, Any]] = []
     failures = 0
@@ -90,6 +105,11 @@ def validate(
                     problem = build_problem(
                         scene, path, seed=seed, robot=robots[key], progress=progress
                     )
+                steps = None
+                if scene.task is not None:  # each step's goal, from where the last ended
+                    steps = [problem]
+                    for step in scene.steps[1:]:
+                        steps.append(steps[-1].for_step(step, steps[-1].goal, seed=seed))
             except HsplanError as error:
                 failures += 1
                 records.append(
@@ -98,7 +118,7 @@ def validate(
                 if not as_json:
                     report_error(error)
                 continue
-            records.append(problem_summary(problem, perf_counter() - start))
+            records.append(problem_summary(problem, perf_counter() - start, steps))
     if as_json:
         print_json(records)
     else:
@@ -115,6 +135,10 @@ def _print_validation(records: list[dict[str, Any]]) -> None:
         table.add_column(column)
     for r in records:
         goal = f"found ({r['goal_method']}, {r['goal_base_samples']} base poses)"
+        if "steps" in r:
+            goal = f"{len(r['steps'])} steps, each found: " + ", ".join(
+                f"{s['name']} ({s['goal_base_samples']} base poses)" for s in r["steps"]
+            )
         table.add_row(
             r["scene"],
             r["robot"],

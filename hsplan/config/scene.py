@@ -1,4 +1,5 @@
-"""The scene file format: room, obstacles, start, target end-effector pose.
+"""The scene file format: room, obstacles, start, and the target end-effector pose (or a region
+of poses), or a task of several targets.
 
 All lengths in [m], angles in [rad], poses in the world frame (z up, the floor at z = 0).
 """
@@ -6,7 +7,7 @@ All lengths in [m], angles in [rad], poses in the world frame (z up, the floor a
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -21,7 +22,10 @@ from hsplan.config.base import (
     Vec3,
     content_digest,
 )
-from hsplan.limits import MAX_MAGNITUDE, MAX_OBSTACLES
+from hsplan.limits import MAX_ALTERNATIVES, MAX_MAGNITUDE, MAX_OBSTACLES, MAX_TASK_STEPS
+
+#: A tolerance [m]: at most 1 m either way.
+Tolerated = Annotated[float, Field(ge=0.0, le=1.0)]
 
 
 class _Placed(Frozen):
@@ -176,23 +180,103 @@ class Start(Frozen):
     )
 
 
-class Goal(Frozen):
-    """The target end-effector pose p_goal, and optionally an explicit goal configuration."""
+class PoseSpec(Frozen):
+    """An end-effector pose in the world frame."""
 
     position: Vec3 = Field(description="End-effector position in the world frame [m].")
     orientation: Orientation = Field(description="End-effector orientation in the world frame.")
+
+    def pose(self) -> np.ndarray:
+        """The pose as a 4x4 transform in the world frame."""
+        pose = np.eye(4)
+        pose[:3, :3] = self.orientation.matrix()
+        pose[:3, 3] = self.position
+        return pose
+
+
+class Tolerance(Frozen):
+    """How far from the target pose a reached pose may be."""
+
+    position: tuple[Tolerated, Tolerated, Tolerated] = Field(
+        default=(0.0, 0.0, 0.0),
+        description="Half-widths of the box of positions accepted around the target's, along "
+        "the world's x, y and z [m].",
+    )
+    rotation: float = Field(
+        default=0.0,
+        ge=0.0,
+        le=float(np.pi),
+        description="Largest rotation from the target's orientation accepted [rad].",
+    )
+
+
+class FreeAxis(Frozen):
+    """A world axis the target may be carried round by any angle."""
+
+    direction: Vec3 = Field(default=(0.0, 0.0, 1.0), description="The axis' direction.")
+    point: Vec3 | None = Field(
+        default=None,
+        description="A point of the axis [m], e.g. on a cylinder's axis (default: the target's "
+        "position).",
+    )
+
+
+class Goal(PoseSpec):
+    """The target end-effector pose p_goal, or a region around it: tolerances, free rotation
+    about an axis, alternative poses. Optionally an explicit goal configuration (exact poses
+    only)."""
+
     configuration: list[Coordinate] | None = Field(
         default=None,
         description="Explicit goal configuration (x, y, theta, arm joints...) [m, rad]; "
         "if omitted, one is found by inverse kinematics.",
     )
+    tolerance: Tolerance | None = Field(
+        default=None, description="Poses accepted near the target (and each alternative)."
+    )
+    free_axis: FreeAxis | None = Field(
+        default=None,
+        description="The target carried round this world axis by any angle is accepted too "
+        "(a cylinder grasped from any side: the vertical axis through the cylinder's).",
+    )
+    alternatives: list[PoseSpec] = Field(
+        default_factory=list,
+        max_length=MAX_ALTERNATIVES,
+        description="Other poses accepted as well (alternative grasps), with the same "
+        "tolerances and free axis.",
+    )
 
-    def pose(self) -> np.ndarray:
-        """p_goal as a 4x4 transform in the world frame."""
-        pose = np.eye(4)
-        pose[:3, :3] = self.orientation.matrix()
-        pose[:3, 3] = self.position
-        return pose
+    @model_validator(mode="after")
+    def _region(self) -> Goal:
+        if self.free_axis is not None and np.linalg.norm(self.free_axis.direction) < 1e-9:
+            raise ValueError("free_axis.direction has zero length")
+        if self.configuration is not None and not self.is_exact:
+            raise ValueError(
+                "an explicit configuration needs an exact target: drop tolerance, free_axis "
+                "and alternatives, or the configuration"
+            )
+        return self
+
+    @property
+    def is_exact(self) -> bool:
+        """Whether the goal is one pose (no tolerance, free axis or alternatives)."""
+        loose = self.tolerance is not None and (
+            any(self.tolerance.position) or self.tolerance.rotation > 0
+        )
+        return not (loose or self.free_axis is not None or self.alternatives)
+
+
+class TaskStep(Frozen):
+    """One step of a task: a named target, reached from where the previous step ended."""
+
+    name: FileName = Field(description="What the step does, e.g. 'pick' or 'place'.")
+    goal: Goal = Field(description="The step's target pose or region.")
+    hold: str | None = Field(
+        default=None,
+        description="A posture name of the robot config the arm holds while the base travels "
+        "in this step (its q_pre; default: the scene's predefined_posture). The object "
+        "carried is not modelled.",
+    )
 
 
 class Scene(Frozen):
@@ -208,10 +292,43 @@ class Scene(Frozen):
     workspace: Workspace
     obstacles: list[Obstacle] = Field(default_factory=list, max_length=MAX_OBSTACLES)
     start: Start
-    goal: Goal
+    goal: Goal | None = Field(
+        default=None, description="The target; a scene with a task gives its steps instead."
+    )
+    task: list[TaskStep] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_TASK_STEPS,
+        description="Steps planned in order, each from the previous step's end (instead of goal).",
+    )
     predefined_posture: str = Field(
         description="Posture name of the robot config used as q_pre (arm posture off R_m)."
     )
+
+    @model_validator(mode="after")
+    def _goal_or_task(self) -> Scene:
+        if (self.goal is None) == (self.task is None):
+            raise ValueError("give either 'goal' (one target) or 'task' (steps), not both")
+        if self.task is not None:
+            names = [step.name for step in self.task]
+            if len(set(names)) != len(names):
+                raise ValueError(f"task step names must differ: {names}")
+        return self
+
+    @property
+    def target(self) -> Goal:
+        """The (first) target: ``goal``, or the first step's."""
+        if self.goal is not None:
+            return self.goal
+        assert self.task is not None
+        return self.task[0].goal
+
+    @property
+    def steps(self) -> list[TaskStep]:
+        """The steps planned: the task's, or one step ``goal`` of a one-target scene."""
+        if self.task is not None:
+            return list(self.task)
+        return [TaskStep(name="goal", goal=self.target)]
 
     @model_validator(mode="after")
     def _unique_names(self) -> Scene:
@@ -222,9 +339,8 @@ class Scene(Frozen):
             seen.add(obstacle.name)
         return self
 
-    def digest(self, path: Path | None) -> str:
-        """sha256 of the scene's content and of the files it names (meshes, maps and their
-        images, point clouds; ``path``: the scene file, to which their names are relative): what a result records as ``scene_sha256``."""
+    def _files(self, path: Path | None) -> list[Path]:
+        """The files the obstacles name (meshes, maps and their images, point clouds)."""
         scene_dir = path.parent if path is not None else None
         files: list[Path] = []
         for o in self.obstacles:
@@ -232,4 +348,35 @@ class Scene(Frozen):
                 files.append(o.resolve(scene_dir))
             elif isinstance(o, OccupancyMapObstacle):
                 files += o.files(scene_dir)
-        return content_digest(self, files)
+        return files
+
+    def digest_exclude(self) -> dict[str, Any] | None:
+        """What a content digest leaves out: the goal-region and task fields at their defaults,
+        so that a scene with one exact target digests as scenes did before regions and tasks
+        existed (its recorded results still replay)."""
+        exclude: dict[str, Any] = {}
+        if self.task is None:
+            exclude["task"] = True
+        if self.goal is not None:
+            loose: dict[str, Any] = {"tolerance": None, "free_axis": None, "alternatives": []}
+            unset = {k for k, v in loose.items() if getattr(self.goal, k) == v}
+            if unset:
+                exclude["goal"] = unset
+        return exclude or None
+
+    def digest(self, path: Path | None) -> str:
+        """sha256 of the scene's content and of the files it names (meshes, maps and their
+        images, point clouds; ``path``: the scene file, to which their names are relative):
+        what a result records as ``scene_sha256``."""
+        return content_digest(self, self._files(path), exclude=self.digest_exclude())
+
+    def world_digest(self, path: Path | None) -> str:
+        """sha256 of the world alone: the workspace, the obstacles and the files they name, not
+        the start, the targets or the names (what guards a saved roadmap)."""
+        return content_digest(
+            self,
+            self._files(path),
+            exclude={
+                n: True for n in type(self).model_fields if n not in ("workspace", "obstacles")
+            },
+        )

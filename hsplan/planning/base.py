@@ -8,7 +8,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from hsplan.planning.engine.lazyprm import VERIFY_FACTOR, EngineOutcome
+from hsplan.planning.engine.lazyprm import VERIFY_FACTOR, EngineOutcome, RoadmapMemory
 from hsplan.planning.result import Budget, Observer, PlanPath, PlanResult, PlanStatus
 from hsplan.planning.simplify import (
     PathSpace,
@@ -91,9 +91,14 @@ class Planner(ABC):
     name: ClassVar[str]
     summary: ClassVar[str]
     Params: ClassVar[type[PlannerParams]] = PlannerParams
+    #: Whether the planner starts from :attr:`recall` and hands its roadmap back (the private
+    #: ``_memory`` of its result): the planners on the LazyPRM* engine.
+    keeps_roadmap: ClassVar[bool] = False
 
     def __init__(self, params: PlannerParams | None = None) -> None:
         self.params = params if params is not None else self.Params()
+        #: A roadmap of an earlier run in the same world to start from (keeps_roadmap only).
+        self.recall: RoadmapMemory | None = None
 
     @classmethod
     def unavailable(cls) -> str | None:
@@ -165,4 +170,5 @@ def result_from_outcome(
     )
     result._vertex_xy = outcome.vertex_xy
     result._vertex_tags = outcome.vertex_tags
+    result._memory = outcome.memory
     return result

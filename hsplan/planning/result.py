@@ -86,6 +86,7 @@ class Counters(Record):
     searches: int = 0  #: graph searches run
     expansions: int = 0  #: vertices expanded by graph search
     goals: int = 0  #: goal configurations in the roadmap
+    recalled: int = 0  #: vertices taken from an earlier run's roadmap (a task step, --roadmap)
     time_sampling: float = 0.0
     time_nearest: float = 0.0
     time_collision: float = 0.0
@@ -135,6 +136,15 @@ class PlanPath(Record):
     joint_names: list[str]
     waypoints: list[list[float]]
 
+    @classmethod
+    def joined(cls, paths: list[PlanPath]) -> PlanPath:
+        """Paths one after the other, each starting where the previous one ends (that
+        waypoint once): a task's steps."""
+        waypoints: list[list[float]] = []
+        for path in paths:
+            waypoints += path.waypoints[1:] if waypoints else path.waypoints
+        return cls(joint_names=paths[0].joint_names, waypoints=waypoints)
+
     @property
     def array(self) -> np.ndarray:
         """The waypoints as an (n, dof) float array, in the order of ``joint_names``."""
@@ -171,6 +181,18 @@ class Trajectory(Record):
         )
 
 
+class ReachedGoal(Record):
+    """Where the path's end put the end effector, for a target that accepts more than one
+    pose: which of its poses it is nearest (0: the scene's own, i: alternative i), the pose,
+    and how far outside the region it lies (within the final re-check's 1 mm / 0.01 rad)."""
+
+    alternative: int
+    position: list[float]  #: [m], world frame
+    quaternion: list[float]  #: (w, x, y, z), world frame
+    position_error: float  #: [m] beyond the region's tolerance
+    rotation_error: float  #: [rad] beyond the region's tolerance
+
+
 class RegionStats(Record):
     """How a region-guided planner (harmonious) saw the scene."""
 
@@ -201,6 +223,28 @@ class StageReport(Record):
     samples: int
     solved: bool
     stopped_by: StopReason
+
+
+class StepResult(Record):
+    """One step of a task (:mod:`hsplan.planning.tasks`): its share of the budget, when it ran,
+    and what it found. Its path starts where the previous step's ended."""
+
+    name: str
+    status: PlanStatus
+    message: str = ""
+    budget: Budget  #: the step's share of the task's budget
+    started: float  #: [s] since the task's clock started
+    time: float  #: [s] the step took (goal resolution, planning and simplification)
+    initial_solution_time: float | None = None  #: [s] since the step's planning started
+    raw_cost: float | None = None
+    final_cost: float | None = None
+    path: PlanPath | None = None
+    raw_path: PlanPath | None = None
+    trajectory: Trajectory | None = None  #: the step's path timed, at rest at both ends
+    goal_reached: ReachedGoal | None = None
+    counters: Counters = Field(default_factory=Counters)
+    stopped_by: StopReason | None = None
+    regions: RegionStats | None = None
 
 
 @dataclass(frozen=True)
@@ -241,9 +285,13 @@ class PlanResult(Record):
     #: ``path`` timed under the robot's limits (None: no path, or timing was not asked for)
     trajectory: Trajectory | None = None
     verification_resolution: float | None = None  #: resolution of the final path re-check
+    #: the pose reached at the path's end (None: no path)
+    goal_reached: ReachedGoal | None = None
     regions: RegionStats | None = None  #: region-guided planners only
     stopped_by: StopReason | None = None  #: why planning stopped (None: it never started)
     stages: list[StageReport] | None = None  #: staged planners (decoupled) only
+    #: a task's steps, in order (None: a one-target scene); ``path`` runs through them all
+    steps: list[StepResult] | None = None
     #: What was planned, to rebuild it later (``hsplan replay``): the scene and robot config
     #: files (absolute) and sha256 digests of their validated content
     #: (:meth:`hsplan.config.scene.Scene.digest`: with its mesh files;
@@ -256,6 +304,9 @@ class PlanResult(Record):
     #: serialised.
     _vertex_xy: Any = PrivateAttr(default=None)
     _vertex_tags: Any = PrivateAttr(default=None)
+    #: The run's roadmap (:class:`~hsplan.planning.engine.lazyprm.RoadmapMemory`), for the
+    #: next step of a task or a roadmap file; planners on the LazyPRM* engine only.
+    _memory: Any = PrivateAttr(default=None)
 
     @property
     def solved(self) -> bool:

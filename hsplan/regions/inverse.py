@@ -10,6 +10,7 @@ configurations.
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,4 +85,24 @@ def inverse_reachability(
     scores, _ = reach.lookup_target(poses, target)
     total[idx] = scores.reshape(probes, len(idx)).sum(axis=0)
     scores = (total / probes).reshape(grid.shape)
+    return InverseReachability(grid, scores, np.zeros(grid.shape, dtype=bool))
+
+
+def region_inverse_reachability(
+    reach: ReachabilityMap,
+    grid: BaseGrid,
+    targets: Sequence[np.ndarray],
+    *,
+    probes: int = 8,
+    rng: np.random.Generator | None = None,
+) -> InverseReachability:
+    """Scores of every base cell for a region of target poses: per cell, the best score over
+    ``targets`` (the region's representatives,
+    :meth:`~hsplan.robot.targets.TargetRegion.representatives`). One target: exactly
+    :func:`inverse_reachability`."""
+    rng = rng or np.random.default_rng(0)
+    maps = [inverse_reachability(reach, grid, t, probes=probes, rng=rng) for t in targets]
+    if len(maps) == 1:
+        return maps[0]
+    scores = np.max(np.stack([m.scores for m in maps]), axis=0)
     return InverseReachability(grid, scores, np.zeros(grid.shape, dtype=bool))

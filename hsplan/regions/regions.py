@@ -24,7 +24,7 @@ from hsplan.io import write_atomic
 from hsplan.regions import gvg, models
 from hsplan.regions.grid import BaseGrid
 from hsplan.regions.gvg import generalized_voronoi, occupancy_grid
-from hsplan.regions.inverse import InverseReachability, inverse_reachability
+from hsplan.regions.inverse import InverseReachability, region_inverse_reachability
 from hsplan.regions.models import base_cover, sphere_models
 from hsplan.regions.narrow import narrow_passage_cells
 from hsplan.regions.reachability import ReachabilityMap
@@ -118,6 +118,9 @@ class RegionInputs:
     workspace: Workspace
     goal_pose: np.ndarray  #: p_goal, 4x4 in the world frame
     predefined: np.ndarray  #: q_pre [rad]
+    #: the poses whose inverse reachability makes R_m: (goal_pose,) for an exact target, the
+    #: representatives of a target region (:meth:`~hsplan.robot.targets.TargetRegion.representatives`)
+    targets: tuple[np.ndarray, ...] = ()
 
 
 def warm_up() -> None:
@@ -175,7 +178,8 @@ def compute_regions(
     grid = BaseGrid.cover(ws.x, ws.y, params.resolution, params.theta_resolution)
 
     start = perf_counter()
-    inverse = inverse_reachability(reach, grid, inputs.goal_pose, probes=params.probes, rng=rng)
+    targets = inputs.targets or (inputs.goal_pose,)
+    inverse = region_inverse_reachability(reach, grid, targets, probes=params.probes, rng=rng)
     timings["inverse_reachability"] = perf_counter() - start
 
     start = perf_counter()

@@ -32,6 +32,8 @@ def add_trajectory(
     planner's own path, timed instead, and ``message`` says so."""
     if result.path is None:
         return result
+    if result.steps:
+        return _task_trajectory(problem, result, rate, deviation)
     started = perf_counter()
     velocity, acceleration = problem.robot.velocity_limits, problem.robot.acceleration_limits
     space = TimingSpace(
@@ -85,3 +87,77 @@ def add_trajectory(
     counters = result.counters.model_copy(update={"time_trajectory": perf_counter() - started})
     update["counters"] = counters
     return result.model_copy(update=update)
+
+
+def _task_trajectory(
+    problem: Problem, result: PlanResult, rate: float, deviation: float
+) -> PlanResult:
+    """A task's result with every step timed on its own (at rest at both ends: the robot stops
+    at each target) and the trajectories joined into ``trajectory``."""
+    assert result.steps is not None
+    started = perf_counter()
+    steps = []
+    for step in result.steps:
+        alone = result.model_copy(
+            update={
+                "path": step.path,
+                "raw_path": step.raw_path,
+                "final_cost": step.final_cost,
+                "raw_cost": step.raw_cost,
+                "message": "",
+                "steps": None,
+            }
+        )
+        timed = add_trajectory(problem, alone, rate, deviation)
+        changed: dict[str, object] = {
+            "trajectory": timed.trajectory,
+            "path": timed.path,
+            "final_cost": timed.final_cost,
+        }
+        if timed.message:
+            changed["message"] = "; ".join(m for m in (step.message, timed.message) if m)
+        steps.append(step.model_copy(update=changed))
+    notes = [result.message] + [
+        f"step '{s.name}': {s.message}"
+        for s in steps
+        if s.message and s.message not in result.message
+    ]
+    update: dict[str, object] = {"steps": steps, "message": "; ".join(n for n in notes if n)}
+    paths = [s.path for s in steps if s.path is not None]
+    if len(paths) == len(steps):
+        update["path"] = PlanPath.joined(paths)
+        update["final_cost"] = float(sum(s.final_cost or 0.0 for s in steps))
+    trajectories = [s.trajectory for s in steps]
+    if all(t is not None for t in trajectories):
+        update["trajectory"] = _joined_trajectory([t for t in trajectories if t is not None])
+    counters = result.counters.model_copy(update={"time_trajectory": perf_counter() - started})
+    update["counters"] = counters
+    return result.model_copy(update=update)
+
+
+def _joined_trajectory(parts: list[Trajectory]) -> Trajectory:
+    """Trajectories one after the other, each starting where and when the previous one ends
+    (both at rest there: the shared sample appears once)."""
+    time: list[float] = []
+    positions: list[list[float]] = []
+    velocities: list[list[float]] = []
+    accelerations: list[list[float]] = []
+    offset = 0.0
+    for part in parts:
+        skip = 1 if time else 0
+        time += [offset + t for t in part.time[skip:]]
+        positions += part.positions[skip:]
+        velocities += part.velocities[skip:]
+        accelerations += part.accelerations[skip:]
+        offset += part.duration
+    first = parts[0]
+    return Trajectory(
+        joint_names=first.joint_names,
+        time=time,
+        positions=positions,
+        velocities=velocities,
+        accelerations=accelerations,
+        velocity_limits=first.velocity_limits,
+        acceleration_limits=first.acceleration_limits,
+        duration=offset,
+    )

@@ -336,7 +336,7 @@ def _add_world(doc: Document, view: View) -> Camera:
         local[:3, :3] = turn
         local[axis, 3] = 0.075
         axes.append(tree.mesh(arrow, tree.material(color), local))
-    doc.set_object("target", tree, tree.group(axes, "target", view.scene.goal.pose()))
+    doc.set_object("target", tree, tree.group(axes, "target", view.scene.target.pose()))
     # Meshcat's 20 m grid centred on the workspace; its world axes hidden (the target frame
     # has the same colours).
     middle = np.eye(4)
@@ -592,7 +592,7 @@ def scene_of(result: PlanResult, scene: Path | None = None) -> Path:
         candidate,
         result.scene_sha256,
         loaded.digest(candidate),
-        content_digest(loaded),
+        content_digest(loaded, exclude=loaded.digest_exclude()),
         "its mesh files",
     )
     return candidate

@@ -85,6 +85,18 @@ class Roadmap:
     def mark_valid(self, edge: int) -> None:
         self._checked[edge] = True
 
+    def edge_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every edge ever added: its lower and higher vertex, whether it is alive (removed
+        edges are dead), whether it is known valid, and its cost."""
+        n = self._edges
+        return (
+            self._to[0 : 2 * n : 2].copy(),
+            self._to[1 : 2 * n : 2].copy(),
+            self._alive[:n].copy(),
+            self._checked[:n].copy(),
+            self._cost[:n].copy(),
+        )
+
     def neighbours(self, v: int) -> dict[int, float]:
         """Live neighbours of v and the costs of their edges."""
         out = {}

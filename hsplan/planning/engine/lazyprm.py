@@ -18,6 +18,7 @@ arrive, it repairs the last search instead of starting over.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from time import perf_counter
 from typing import Protocol
@@ -78,6 +79,23 @@ def warm_up() -> None:
     floor.warm_up()
 
 
+@dataclass(frozen=True)
+class RoadmapMemory:
+    """What a run learnt about its world, for a later run in the same one (the next step of a
+    task, or a roadmap file): its vertices and its live edges with their costs and what their
+    checks found. Edges found colliding are gone from it. Not kept: which vertex was the start
+    or a goal (their configurations stay, as plain vertices), region tags, the search."""
+
+    states: np.ndarray  #: (n, dof) collision-free configurations
+    edges: np.ndarray  #: (m, 2) int64 pairs of rows of ``states``, lower first
+    costs: np.ndarray  #: (m,) each edge's cost (the metric, or a drive's motion)
+    valid: np.ndarray  #: (m,) bool: found free at the edge resolution
+    fine: np.ndarray  #: (m,) bool: confirmed at the verification resolution too
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+
 @dataclass
 class EngineOutcome:
     """What the engine found; the planner wraps it into a PlanResult."""
@@ -90,6 +108,7 @@ class EngineOutcome:
     vertex_xy: np.ndarray | None = None  #: base positions of all vertices, for plots
     vertex_tags: np.ndarray | None = None  #: region tag of every vertex (sampler's tags)
     stopped_by: StopReason = "time"  #: why the run ended
+    memory: RoadmapMemory | None = None  #: the roadmap, for a later run in the same world
 
 
 class LazyPRMStar:
@@ -117,6 +136,8 @@ class LazyPRMStar:
         goal_tag: int = 1,
         informed: bool = False,
         drive: Drive | None = None,
+        memory: RoadmapMemory | None = None,
+        memory_tags: Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
         if search not in ("incremental", "astar"):
             raise ValueError(f"search must be 'incremental' or 'astar', not {search!r}")
@@ -140,7 +161,6 @@ class LazyPRMStar:
         self.edge_filter = edge_filter
         self.roadmap = Roadmap()
         self.incremental = search == "incremental"
-        self.lpa = IncrementalSearch(self.roadmap)
         self.sets = Components()
         self._states = GrowingArray(len(start))
         self._tags = GrowingArray(1)
@@ -148,6 +168,13 @@ class LazyPRMStar:
         self.goal_ids: list[int] = []
         self._fine: set[int] = set()  #: edges confirmed at the finer verification resolution
         self.counters = Counters()
+        #: A roadmap of an earlier run in this world, added after the start (on the clock);
+        #: ``memory_tags`` gives its vertices' region tags (default: the start's tag).
+        self.memory = memory
+        self.memory_tags = memory_tags
+        #: The start's vertex: after the recalled roadmap's, which keep their rows.
+        self.start_id = len(memory) if memory is not None else 0
+        self.lpa = IncrementalSearch(self.roadmap, self.start_id)
 
     @property
     def states(self) -> np.ndarray:
@@ -246,6 +273,52 @@ class LazyPRMStar:
             if self.incremental:  # the heuristic changed everywhere: restart the search
                 self.lpa.set_goals(np.array(self.goal_ids), h)
 
+    def _recall(self, memory: RoadmapMemory) -> None:
+        """Put an earlier run's roadmap in as it was: its vertices (rows 0 .. n - 1) and live
+        edges with their costs and verdicts, without a neighbour query or a check; the start
+        and the goals then connect to it as new vertices do."""
+        states = np.asarray(memory.states, dtype=float)
+        n = len(states)
+        if not n:
+            return
+        tags = (
+            self.memory_tags(states) if self.memory_tags is not None else np.full(n, self.start_tag)
+        )
+        start = perf_counter()
+        self.connector.register(states, tags, 0)
+        self.counters.time_nearest += perf_counter() - start
+        self._states.extend(states)
+        self._tags.extend(np.asarray(tags, dtype=float)[:, None])
+        h = np.zeros(n)
+        self._h.extend(h[:, None])
+        self.roadmap.add_vertices(n)
+        self.sets.add(n)
+        low, high = memory.edges[:, 0].astype(np.int64), memory.edges[:, 1].astype(np.int64)
+        edge_ids = self.roadmap.connect(high, low, np.asarray(memory.costs, dtype=float))
+        for e in edge_ids[np.asarray(memory.valid, dtype=bool)].tolist():
+            self.roadmap.mark_valid(e)
+        self._fine.update(edge_ids[np.asarray(memory.fine, dtype=bool)].tolist())
+        self.sets.union_edges(high, low)
+        if self.incremental:
+            self.lpa.add_vertices(h)
+            self.lpa.edges_added(edge_ids)
+        self.counters.recalled = n
+        self.counters.vertices = len(self.states)
+        self.counters.edges = self.roadmap.edge_count
+
+    def memory_of(self) -> RoadmapMemory:
+        """This run's roadmap as a :class:`RoadmapMemory`."""
+        lower, higher, alive, checked, costs = self.roadmap.edge_table()
+        fine = np.zeros(len(alive), dtype=bool)
+        fine[list(self._fine)] = True
+        return RoadmapMemory(
+            self.states.copy(),
+            np.column_stack([lower, higher]).astype(np.int64)[alive],
+            costs[alive],
+            checked[alive],
+            (fine & checked)[alive],
+        )
+
     # --- edges and search -------------------------------------------------------------------
 
     def _check_edges(self, edge_ids: list[int], resolution: float) -> np.ndarray:
@@ -286,7 +359,9 @@ class LazyPRMStar:
         else:
             goals = np.zeros(len(self.states), dtype=bool)
             goals[self.goal_ids] = True
-            found = self.roadmap.shortest_path(0, goals, self._h.view()[:, 0].copy(), best)
+            found = self.roadmap.shortest_path(
+                self.start_id, goals, self._h.view()[:, 0].copy(), best
+            )
         self.counters.time_search += perf_counter() - start
         self.counters.searches += 1
         return found
@@ -294,7 +369,7 @@ class LazyPRMStar:
     def _search(self, best: float, deadline: float) -> tuple[list[int], float] | None:
         """The best valid path costing less than ``best``, checking its edges lazily; None
         if there is none, or the deadline [s, perf_counter] passes first."""
-        root = self.sets.find(0)
+        root = self.sets.find(self.start_id)
         if not any(self.sets.find(g) == root for g in self.goal_ids):
             return None
         roadmap = self.roadmap
@@ -360,6 +435,8 @@ class LazyPRMStar:
         stopped_by: StopReason = "time"
         try:
             with stop_on_signals() as stop:
+                if self.memory is not None:
+                    self._recall(self.memory)
                 self._add_vertices(self.start[None], np.full(1, self.start_tag))
                 for goal in self.goal_source.initial(rng):
                     self._add_goal(np.asarray(goal, dtype=float))
@@ -466,4 +543,5 @@ class LazyPRMStar:
             self.states[:, :2].copy(),
             self._tags.view()[:, 0].astype(np.int64),
             stopped_by=stopped_by,
+            memory=self.memory_of(),
         )

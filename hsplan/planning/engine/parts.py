@@ -27,6 +27,10 @@ class Connector(Protocol):
         """Register new vertices ``first_index ...`` and return each one's neighbour indices."""
         ...
 
+    def register(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> None:
+        """Register vertices ``first_index ...`` whose edges are known (a recalled roadmap)."""
+        ...
+
 
 class GoalSource(Protocol):
     """Supplies goal configurations: some up front, optionally more during planning."""
@@ -104,6 +108,9 @@ class KNearestConnector:
         self.nn = NearestNeighbors(weights, wraps)
         self.k_rrg = k_rrg
         self.radius = np.inf if max_edge is None else float(max_edge)
+
+    def register(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> None:
+        self.nn.add(states)
 
     def add(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> list[np.ndarray]:
         self.nn.add(states)

@@ -30,6 +30,7 @@ class CoupledPlanner(Planner):
     name = "coupled"
     summary = "LazyPRM* with uniform sampling of the full base+arm space (one goal, or multi)"
     Params = CoupledParams
+    keeps_roadmap = True
 
     def sampler(self, problem: Problem) -> Sampler:
         """Where the roadmap's samples come from: uniform over the problem's bounds."""
@@ -59,6 +60,7 @@ class CoupledPlanner(Planner):
             informed=params.informed,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
             drive=problem.robot.drive,
+            memory=self.recall,
         )
         outcome = engine.run(budget, rng, started=started, observer=observer)
         return result_from_outcome(self, problem, budget, seed, outcome, params.resolution)

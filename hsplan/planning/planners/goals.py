@@ -15,7 +15,7 @@ from hsplan.planning.base import LazyPRMParams
 from hsplan.planning.engine.parts import GoalSource, SingleGoal
 from hsplan.problem import Problem, goal_attempt
 from hsplan.regions.grid import BaseGrid
-from hsplan.regions.inverse import InverseReachability, inverse_reachability
+from hsplan.regions.inverse import InverseReachability, region_inverse_reachability
 from hsplan.regions.reachability import ReachabilityMap, load_or_build
 
 
@@ -54,7 +54,7 @@ class MultiGoal:
         q = goal_attempt(
             problem.robot,
             problem.checker,
-            problem.goal_pose,
+            problem.target,
             self.reach,
             self.inverse,
             rng,
@@ -101,7 +101,9 @@ def multi_goal(
     if inverse is None:
         ws = problem.scene.workspace
         grid = BaseGrid.cover(ws.x, ws.y, 0.1, np.pi / 6)
-        inverse = inverse_reachability(reach, grid, problem.goal_pose, rng=rng)
+        inverse = region_inverse_reachability(
+            reach, grid, problem.target.representatives(), rng=rng
+        )
     return MultiGoal(problem, inverse, reach, rho_goal=rho_goal, max_goals=max_goals)
 
 

@@ -106,6 +106,7 @@ class HarmoniousPlanner(Planner):
         "goals (the paper's method)"
     )
     Params = HarmoniousParams
+    keeps_roadmap = True
 
     def solve(
         self, problem: Problem, budget: Budget, seed: int, observer: Observer | None = None
@@ -174,11 +175,13 @@ class HarmoniousPlanner(Planner):
             informed=params.informed,
             edge_filter=problem.checker.solid_floor if params.floor_filter else None,
             drive=problem.robot.drive,
+            memory=self.recall,
             start_tag=TAG_BASE,
         )
         if prelude == 0:
             staged.inner = identify()
             engine.start_tag = int(staged.inner.tags(problem.start[None])[0])
+            engine.memory_tags = staged.inner.tags  # a recalled roadmap, by its vertices' cells
         outcome = engine.run(budget, rng, started=started, observer=observer)
         tags = outcome.vertex_tags
         in_m = int((tags == TAG_MANIPULATION).sum()) if tags is not None else 0

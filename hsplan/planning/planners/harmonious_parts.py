@@ -175,18 +175,21 @@ class RegionConnector:
         """New region tags for the vertices added so far (once the regions are known)."""
         self._manipulation[: self.count] = np.asarray(tags)[: self.count] == TAG_MANIPULATION
 
-    def add(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> list[np.ndarray]:
+    def register(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> None:
         if first_index != self.count:
             raise ValueError(f"vertices must be added in order: {first_index} != {self.count}")
-        m_rows = np.asarray(tags) == TAG_MANIPULATION
         needed = self.count + len(states)
         if needed > len(self._manipulation):
             grown = np.zeros(max(needed, 2 * len(self._manipulation)), dtype=bool)
             grown[: self.count] = self._manipulation[: self.count]
             self._manipulation = grown
-        self._manipulation[self.count : needed] = m_rows
+        self._manipulation[self.count : needed] = np.asarray(tags) == TAG_MANIPULATION
         self.nn.add(states)
         self.count = needed
+
+    def add(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> list[np.ndarray]:
+        self.register(states, tags, first_index)
+        m_rows = np.asarray(tags) == TAG_MANIPULATION
         k = k_for(self.count, self.k_rrg)
         out: list[np.ndarray] = [np.zeros(0, dtype=np.int64)] * len(states)
         rows = np.flatnonzero(m_rows)
