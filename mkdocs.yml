@@ -22,6 +22,7 @@ nav:
       - File formats: formats.md
   - Planning:
       - Planners: planners.md
+      - Goal regions, tasks, roadmaps: tasks.md
       - From path to motion: motion.md
       - 3D replays: replays.md
       - Collision checking: collision.md

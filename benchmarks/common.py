@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -61,3 +62,20 @@ def ratio(a: float | None, b: float | None) -> float | None:
     if a is None or b is None or not math.isfinite(a) or not math.isfinite(b) or b == 0:
         return None
     return a / b
+
+
+def exact_free(problem: object, waypoints: list[list[float]], resolution: float) -> bool:
+    """Whether states every ``resolution`` (metric units) along every straight segment of
+    ``waypoints`` pass the exact check (pinocchio + coal, no sphere filter): the benchmarks'
+    own re-check, independent of hsplan's."""
+    import numpy as np
+
+    wraps, weights = problem.wraps, problem.weights  # type: ignore[attr-defined]
+    for p, q in itertools.pairwise(waypoints):
+        a, b = np.asarray(p), np.asarray(q)
+        delta = np.where(wraps, np.remainder(b - a + np.pi, 2 * np.pi) - np.pi, b - a)
+        steps = max(1, math.ceil(float(np.linalg.norm(delta * weights)) / resolution))
+        for t in np.linspace(0.0, 1.0, steps + 1):
+            if not problem.checker.exact_is_free(a + t * delta):  # type: ignore[attr-defined]
+                return False
+    return True

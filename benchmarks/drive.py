@@ -31,7 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import itertools
 
-from common import ROOT, fmt, median, run_isolated
+from common import ROOT, exact_free, fmt, median, run_isolated
 
 SCENES = ["t1_tiago_table", "t2_tiago_door", "t3_tiago_doorway"]
 PLANNERS = ["coupled", "harmonious"]
@@ -73,20 +73,7 @@ def worker(scene: str, seed: int, time: float, planner: str, drive: str) -> None
         result = add_trajectory(problem, result)
         paths = [result.raw_path.waypoints, result.path.waypoints]  # type: ignore[union-attr]
         drivable = all(segment_ok(p, q) for w in paths for p, q in itertools.pairwise(w))
-        exact = True
-        for w in paths:
-            for p, q in itertools.pairwise(w):
-                a, b = np.asarray(p), np.asarray(q)
-                delta = np.where(
-                    problem.wraps, np.remainder(b - a + np.pi, 2 * np.pi) - np.pi, b - a
-                )
-                steps = max(
-                    1, math.ceil(float(np.linalg.norm(delta * problem.weights)) / RESOLUTION)
-                )
-                for t in np.linspace(0.0, 1.0, steps + 1):
-                    exact &= problem.checker.exact_is_free(a + t * delta)
-                    if not exact:
-                        break
+        exact = all(exact_free(problem, w, RESOLUTION) for w in paths)
         if result.trajectory is not None:
             pos = np.asarray(result.trajectory.positions)
             vel = np.asarray(result.trajectory.velocities)
