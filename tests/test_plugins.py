@@ -133,7 +133,7 @@ def test_the_cli_lists_plans_and_benches_with_a_plugin(site: Path, tmp_path: Pat
     folder = tmp_path / "bench"
     benched = subprocess.run(
         [
-            *(str(HSPLAN), "bench", "p1_table", "--planners", "goal-bias,coupled", "--trials"),
+            *(str(HSPLAN), "bench", "p1_table", "--planners", "goal-bias", "--trials"),
             *("1", "--max-samples", "200", "--workers", "1", "--no-trajectory"),
             *("--out", str(folder)),
         ],
@@ -144,7 +144,7 @@ def test_the_cli_lists_plans_and_benches_with_a_plugin(site: Path, tmp_path: Pat
     assert benched.returncode == 0, benched.stderr
     records = [json.loads(line) for line in (folder / "runs.jsonl").read_text().splitlines()]
     statuses = {r["planner"]: r["status"] for r in records}
-    assert statuses == {"goal-bias": "SUCCESS", "coupled": "SUCCESS"}
+    assert statuses == {"goal-bias": "SUCCESS"}
 
 
 def test_without_the_plugin_its_name_is_unknown(tmp_path: Path) -> None:

@@ -271,8 +271,9 @@ def test_sphere_model_kernel_matches_every_sphere(problems: dict[str, Problem], 
     s_b, s_m = sphere_models(problem.checker, problem.predefined)
     rng = np.random.default_rng(3)
     ws = problem.scene.workspace
+    n = 1000  # the reference's dense distances take ~10 ms a pose
     poses = np.column_stack(
-        [rng.uniform(*ws.x, 3000), rng.uniform(*ws.y, 3000), rng.uniform(-np.pi, np.pi, 3000)]
+        [rng.uniform(*ws.x, n), rng.uniform(*ws.y, n), rng.uniform(-np.pi, np.pi, n)]
     )
     for model, shrink in ((s_m, 0.0), (s_b, 0.0), (s_b, 0.04)):
         got = model.collides(problem.checker, poses, shrink=shrink)

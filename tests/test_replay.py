@@ -662,7 +662,19 @@ def test_replay_of_every_bundled_scene_is_quick_and_leaves_no_process(tmp_path: 
     for name in sorted(bundled_scenes()):
         out = tmp_path / f"{name}.json"
         planned = runner.invoke(
-            app, ["plan", name, "--first", "--max-samples", "30000", "--out", str(out), "--quiet"]
+            app,
+            [
+                "plan",
+                name,
+                "--first",
+                "--max-samples",
+                "30000",
+                "--raw",
+                "--no-trajectory",
+                "--out",
+                str(out),
+                "--quiet",
+            ],
         )
         if planned.exit_code != 0:  # a hard scene without a path in this budget: skip it
             continue

@@ -137,6 +137,20 @@ class Planner(ABC):
         return float(getattr(self.params, "resolution", 0.01)) / VERIFY_FACTOR
 
 
+def run_identity(
+    planner: Planner, problem: Problem, budget: Budget, seed: int
+) -> dict[str, object]:
+    """The fields every result of a run starts with: what was planned, by whom, how."""
+    return {
+        "scene": problem.name,
+        "robot": problem.robot.name,
+        "planner": planner.name,
+        "parameters": planner.params.model_dump(),
+        "seed": seed,
+        "budget": budget,
+    }
+
+
 def result_from_outcome(
     planner: Planner,
     problem: Problem,
@@ -152,12 +166,7 @@ def result_from_outcome(
         waypoints = np.asarray(outcome.path)
         path = PlanPath(joint_names=problem.robot.joint_names, waypoints=waypoints.tolist())
     result = PlanResult(
-        scene=problem.name,
-        robot=problem.robot.name,
-        planner=planner.name,
-        parameters=planner.params.model_dump(),
-        seed=seed,
-        budget=budget,
+        **run_identity(planner, problem, budget, seed),
         status=PlanStatus.SUCCESS if found else PlanStatus.TIMED_OUT,
         message="" if found else "no path found within the budget",
         initial_solution_time=outcome.initial_time,

@@ -25,7 +25,7 @@ from time import perf_counter
 import numpy as np
 
 from hsplan.limits import MAX_SAMPLES
-from hsplan.planning.base import Planner
+from hsplan.planning.base import Planner, run_identity
 from hsplan.planning.engine.lazyprm import RoadmapMemory, warm_up
 from hsplan.planning.result import (
     Budget,
@@ -146,12 +146,7 @@ def _combined(
         assert failed is not None
         message = f"step '{reports[-1].name}' ({len(reports)} of {len(problem.scene.steps)}): {failed.message}"
     result = PlanResult(
-        scene=problem.name,
-        robot=problem.robot.name,
-        planner=planner.name,
-        parameters=planner.params.model_dump(),
-        seed=seed,
-        budget=budget,
+        **run_identity(planner, problem, budget, seed),
         status=last.status,
         message=message,
         initial_solution_time=first_times[-1] if done and first_times else None,
