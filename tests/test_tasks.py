@@ -21,6 +21,7 @@ from hsplan.planning.tasks import step_budget
 from hsplan.problem import Problem, _moved, load_problem
 from hsplan.regions.grid import target_in_base
 from hsplan.robot.ik import pose_error
+from hsplan.robot.metric import path_length
 from hsplan.robot.targets import TargetRegion, axis_rotation
 
 from .conftest import SCENES
@@ -251,6 +252,12 @@ def test_a_warm_start_uses_the_roadmap_and_its_verdicts(p1_run: tuple[Problem, A
     # path's neighbourhood, far fewer states than the cold run did.
     assert warm.counters.state_checks < cold.counters.state_checks / 4
     assert warm.raw_cost <= cold.raw_cost + 1e-9
+    # Recalled unchecked edges weigh more until the first path (RECALL_INFLATION), but the
+    # costs reported are the paths' own.
+    raw = np.asarray(warm.raw_path.waypoints)
+    assert warm.raw_cost == pytest.approx(path_length(raw, problem.weights, problem.wraps))
+    for point in warm.cost_trace:
+        assert point.cost >= warm.raw_cost - 1e-9
 
 
 def test_roadmap_files_round_trip_and_guard_their_world(

@@ -85,6 +85,14 @@ class Roadmap:
     def mark_valid(self, edge: int) -> None:
         self._checked[edge] = True
 
+    def costs(self, edges: np.ndarray) -> np.ndarray:
+        """The edges' costs as the search sees them."""
+        return self._cost[np.asarray(edges, dtype=np.int64)].copy()
+
+    def set_costs(self, edges: np.ndarray, costs: np.ndarray) -> None:
+        """New costs of existing edges (a search over the roadmap must be told)."""
+        self._cost[np.asarray(edges, dtype=np.int64)] = costs
+
     def edge_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Every edge ever added: its lower and higher vertex, whether it is alive (removed
         edges are dead), whether it is known valid, and its cost."""

@@ -58,6 +58,12 @@ class EdgeFilter(Protocol):
     ) -> np.ndarray: ...
 
 
+#: Until a warm run's first solution, the recalled edges no check has seen cost this many
+#: times their length in the search, so that the first path prefers edges an earlier run
+#: checked (l2_house, coupled, a second target: median first solution 0.35 s at 1.0, 0.19 s
+#: at 1.3 and at 2.0). The true costs return once a path is found, or as each edge is checked.
+RECALL_INFLATION = 1.3
+
 #: The edge filter looks at every this-many-th state of the edge check (5 cm of base travel
 #: at the default resolution).
 FILTER_SPACING = 0.05
@@ -175,6 +181,8 @@ class LazyPRMStar:
         #: The start's vertex: after the recalled roadmap's, which keep their rows.
         self.start_id = len(memory) if memory is not None else 0
         self.lpa = IncrementalSearch(self.roadmap, self.start_id)
+        #: Recalled unchecked edges searched at RECALL_INFLATION times their cost: id -> cost
+        self._inflated: dict[int, float] = {}
 
     @property
     def states(self) -> np.ndarray:
@@ -294,7 +302,13 @@ class LazyPRMStar:
         self.roadmap.add_vertices(n)
         self.sets.add(n)
         low, high = memory.edges[:, 0].astype(np.int64), memory.edges[:, 1].astype(np.int64)
-        edge_ids = self.roadmap.connect(high, low, np.asarray(memory.costs, dtype=float))
+        costs = np.asarray(memory.costs, dtype=float)
+        unchecked = ~np.asarray(memory.valid, dtype=bool)
+        searched = np.where(unchecked, costs * RECALL_INFLATION, costs)
+        edge_ids = self.roadmap.connect(high, low, searched)
+        self._inflated = dict(
+            zip(edge_ids[unchecked].tolist(), costs[unchecked].tolist(), strict=True)
+        )
         for e in edge_ids[np.asarray(memory.valid, dtype=bool)].tolist():
             self.roadmap.mark_valid(e)
         self._fine.update(edge_ids[np.asarray(memory.fine, dtype=bool)].tolist())
@@ -318,6 +332,16 @@ class LazyPRMStar:
             checked[alive],
             (fine & checked)[alive],
         )
+
+    def _deflate(self, edge_ids: list[int], *, tell_search: bool = True) -> None:
+        """Give recalled edges back their true cost (checked, or a path found)."""
+        known = [e for e in edge_ids if e in self._inflated]
+        if not known:
+            return
+        costs = np.array([self._inflated.pop(e) for e in known])
+        self.roadmap.set_costs(np.asarray(known), costs)
+        if self.incremental and tell_search:  # a cost that fell: as an edge added
+            self.lpa.edges_added(np.asarray(known, dtype=np.int64))
 
     # --- edges and search -------------------------------------------------------------------
 
@@ -384,6 +408,7 @@ class LazyPRMStar:
                 for e, verdict in zip(unknown, verdicts.tolist(), strict=True):
                     if verdict == edges.VALID:
                         roadmap.mark_valid(e)
+                        self._deflate([e])
                     elif verdict == edges.INVALID:
                         self._remove(e)
                 if (verdicts != edges.VALID).any():
@@ -399,6 +424,8 @@ class LazyPRMStar:
                         self._remove(e)
                 if (fine != edges.VALID).any():
                     continue
+            if self._inflated:  # what the path costs, not what the search weighed
+                cost = float(self.roadmap.costs(np.asarray(path_edges)).sum())
             return path, cost
         return None
 
@@ -495,6 +522,12 @@ class LazyPRMStar:
                         search_work = self._expansions() - before
                         if found is not None and found[1] < best_cost:
                             best_path, best_cost = found
+                            if self._inflated:  # the search weighs true costs from now on
+                                self._deflate(list(self._inflated), tell_search=False)
+                                if self.incremental:  # a fresh search over them
+                                    self.lpa.set_goals(
+                                        np.array(self.goal_ids), self._h.view()[:, 0]
+                                    )
                             if self.informed is not None:
                                 self.informed.update(best_cost, self.states[self.goal_ids])
                             now = perf_counter() - t0
