@@ -100,12 +100,10 @@ def plan(
     if roadmap is None:
         result = run_plan(problem, planner, budget, seed, params, observer, options)
     else:
-        from hsplan.planning.registry import make_planner
+        from hsplan.planning import planner_instance
         from hsplan.planning.roadmaps import keep_file, recall_file
 
-        instance = planner if isinstance(planner, Planner) else make_planner(planner, params)
-        if isinstance(planner, Planner) and params:
-            raise ConfigError("params are for a planner given by name")
+        instance = planner_instance(planner, params)
         memory = recall_file(Path(roadmap), problem, instance)
         result = run_plan(problem, instance, budget, seed, None, observer, options, memory)
         keep_file(Path(roadmap), result, problem, instance)

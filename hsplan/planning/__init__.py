@@ -17,6 +17,21 @@ from hsplan.problem import Problem
 DEFAULT_SIMPLIFY = SimplifyOptions()
 
 
+def planner_instance(
+    planner: str | Planner, overrides: Mapping[str, object] | None = None
+) -> Planner:
+    """A registered planner by name, with ``overrides`` (defaults < parameter file <
+    overrides), or the instance given, which brings its own parameters."""
+    if not isinstance(planner, Planner):
+        return make_planner(planner, overrides)
+    if overrides:
+        raise ConfigError(
+            "overrides are for a planner given by name; a planner instance brings its "
+            "parameters (construct it with them)"
+        )
+    return planner
+
+
 def plan(
     problem: Problem,
     planner: str | Planner,
@@ -44,15 +59,7 @@ def plan(
     roadmap of an earlier run in the same world to start from (planners on the LazyPRM*
     engine). A scene with a task plans its steps in order (:mod:`hsplan.planning.tasks`).
     """
-    if isinstance(planner, Planner):
-        if overrides:
-            raise ConfigError(
-                "overrides are for a planner given by name; a planner instance brings its "
-                "parameters (construct it with them)"
-            )
-        instance = planner
-    else:
-        instance = make_planner(planner, overrides)
+    instance = planner_instance(planner, overrides)
     if roadmap is not None:
         if not instance.keeps_roadmap:
             raise ConfigError(

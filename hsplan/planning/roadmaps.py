@@ -95,6 +95,7 @@ def load_roadmap(path: Path, problem: Problem, planner: Planner) -> RoadmapMemor
     ``problem`` and ``planner`` (a :class:`~hsplan.errors.ConfigError` naming the file and what
     is wrong otherwise)."""
     option = f"--roadmap {path}"
+    expected = guard(problem, planner)  # first: refuses a planner without a roadmap
     if not is_file(path):
         raise ConfigError(f"{option}: the file {not_a_file(path)}")
     try:
@@ -113,7 +114,7 @@ def load_roadmap(path: Path, problem: Problem, planner: Planner) -> RoadmapMemor
         raise
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
         raise ConfigError(f"{option}: the file is damaged or not a roadmap ({exc})") from None
-    _check_guard(header, problem, planner, option)
+    _check_guard(header, expected, problem, option)
     return _memory(arrays, len(problem.robot.joint_names), option)
 
 
@@ -132,8 +133,9 @@ def _header(value: np.ndarray, option: str) -> dict[str, Any]:
     return header
 
 
-def _check_guard(header: dict[str, Any], problem: Problem, planner: Planner, option: str) -> None:
-    expected = guard(problem, planner)
+def _check_guard(
+    header: dict[str, Any], expected: dict[str, str], problem: Problem, option: str
+) -> None:
     found = header.get("guard")
     if not isinstance(found, dict):
         raise ConfigError(f"{option}: the roadmap file has no guard")
@@ -185,8 +187,10 @@ def _memory(arrays: dict[str, np.ndarray], dof: int, option: str) -> RoadmapMemo
 def recall_file(path: Path, problem: Problem, planner: Planner) -> RoadmapMemory | None:
     """The roadmap to start from: the file's, or None where there is no file yet (the first
     run in this environment writes it)."""
+    if path.exists():
+        return load_roadmap(path, problem, planner)
     guard(problem, planner)  # refuses a planner without a roadmap, file or not
-    return load_roadmap(path, problem, planner) if path.exists() else None
+    return None
 
 
 def keep_file(path: Path, result: PlanResult, problem: Problem, planner: Planner) -> Path | None:
