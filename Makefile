@@ -37,8 +37,10 @@ typecheck: $(STAMP)
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir build/site
 
+# One worker per core (at most four: each holds its own robots and scenes), a test file per
+# worker at a time so that module fixtures are built once.
 pytest: $(STAMP)
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto --maxprocesses 4 --dist loadfile
 
 wheel-check: $(STAMP)
 	PYTHON=$(PYTHON) .ci/wheel-check

@@ -4,7 +4,6 @@ and trajectory respecting it; holonomic results unchanged."""
 
 from __future__ import annotations
 
-import hashlib
 import json
 from functools import cache
 
@@ -172,36 +171,37 @@ def test_ompl_peers_refuse_a_differential_base() -> None:
     assert "Traceback" not in result.stderr
 
 
-#: Digests of problem 1 and 4 results (raw path, simplified path, trajectory duration) at
-#: 600 samples, seed 0, as computed before drives existed: a holonomic robot plans exactly
-#: as it did.
-HOLONOMIC = {
-    "p1_table/coupled": "14fa107526d33998",
-    "p1_table/harmonious": "dd0353e1af763fbf",
-    "p1_table/decoupled": "da20d235737d1efe",
-    "p4_shelf_obstacles/coupled": "fc80c47ddf2a2856",
-    "p4_shelf_obstacles/harmonious": "fd1b3846ce6c7810",
-    "p4_shelf_obstacles/decoupled": "d08690d9c1818666",
-}
+#: Problem 1 and 4 plans (600 samples, seed 0, simplified and timed) as the code before drives
+#: computed them (scripts/holonomic_reference.py, run on commit 998b655).
+HOLONOMIC = json.loads((ROOT / "tests" / "data" / "holonomic_reference.json").read_text())
 
 
-@pytest.mark.parametrize("key", sorted(HOLONOMIC))
-def test_holonomic_results_are_byte_identical_to_before_drives(key: str) -> None:
+@pytest.mark.parametrize("key", sorted(HOLONOMIC["runs"]))
+def test_holonomic_results_are_as_before_drives(key: str) -> None:
+    """A holonomic robot plans as it did before drives existed: the same status, the same
+    work (counts of samples, vertices, edges, checks, searches) and the same paths; floats
+    within tolerances, since their last bits depend on the CPU's SIMD kernels (a digest of
+    them held only on the machine that pinned it)."""
     scene, planner = key.split("/")
+    before = HOLONOMIC["runs"][key]
     problem = load_problem(ROOT / "scenes" / f"{scene}.yaml")
     assert problem.robot.drive.kind == "holonomic"
-    result = plan(problem, planner, Budget(max_samples=600), 0)
+    result = plan(problem, planner, Budget(max_samples=HOLONOMIC["budget"]["max_samples"]), 0)
     if result.status.value == "SUCCESS":
         result = add_trajectory(problem, result)
-    text = json.dumps(
-        [
-            result.status.value,
-            result.raw_path.waypoints if result.raw_path else None,
-            result.path.waypoints if result.path else None,
-            result.trajectory.duration if result.trajectory else None,
-        ]
-    )
-    assert hashlib.sha256(text.encode()).hexdigest()[:16] == HOLONOMIC[key]
+    assert result.status.value == before["status"], key
+    counts = {name: getattr(result.counters, name) for name in before["counts"]}
+    assert counts == before["counts"], key
+    for field, now in (("raw_waypoints", result.raw_path), ("waypoints", result.path)):
+        if before[field] is None:
+            assert now is None, (key, field)
+            continue
+        assert now is not None, (key, field)
+        np.testing.assert_allclose(now.waypoints, before[field], rtol=0, atol=1e-9, err_msg=key)
+    assert result.raw_cost == pytest.approx(before["raw_cost"], rel=1e-9), key
+    assert result.final_cost == pytest.approx(before["final_cost"], rel=1e-9), key
+    duration = result.trajectory.duration if result.trajectory else None
+    assert duration == pytest.approx(before["duration"], rel=1e-6), key
 
 
 def test_the_drive_is_validated_and_shares_the_reachability_map() -> None:

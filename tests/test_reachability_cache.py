@@ -14,6 +14,7 @@ import sys
 import warnings
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -216,6 +217,65 @@ def test_stale_file_is_rebuilt_without_a_warning(
     if params == TINY:
         _assert_same(reach, expected)
     assert read_map(path, robot_fingerprint(pr2, params)) is not None
+
+
+@pytest.mark.parametrize("changed", ["hsplan.world.spheres", "numpy"])
+def test_a_map_built_by_other_code_is_stale(
+    pr2: RobotModel, monkeypatch: pytest.MonkeyPatch, tmp_path: Path, changed: str
+) -> None:
+    """The fingerprint covers the code that builds a map: another source of a builder module
+    or another version of a library that computes it is another map (a cache must not
+    outlive the code that filled it)."""
+    reachability.builder_digest.cache_clear()
+    before = robot_fingerprint(pr2, TINY)
+    if changed == "numpy":
+        monkeypatch.setattr(np, "__version__", "0.0.0")
+    else:
+        source = tmp_path / "spheres.py"
+        source.write_text("# other code\n")
+        real = reachability.importlib.util.find_spec
+        spec = real(changed)
+        assert spec is not None
+        other = type(spec)(spec.name, spec.loader, origin=str(source))
+
+        def find_spec(module: str, *args: Any) -> Any:
+            return other if module == changed else real(module, *args)
+
+        monkeypatch.setattr(reachability.importlib.util, "find_spec", find_spec)
+    reachability.builder_digest.cache_clear()
+    assert robot_fingerprint(pr2, TINY) != before
+    monkeypatch.undo()
+    reachability.builder_digest.cache_clear()
+    assert robot_fingerprint(pr2, TINY) == before
+
+
+def test_building_a_map_runs_only_the_builder_modules(pr2: RobotModel) -> None:
+    """Every hsplan module whose code runs while a map is built is one of BUILDER_MODULES
+    (whose source the fingerprint hashes), compiled kernels included (seen by their Python
+    function)."""
+    package = Path(reachability.__file__).resolve().parents[1]
+    seen: set[str] = set()
+
+    def note(frame: object, event: str, arg: object) -> None:
+        code = getattr(frame, "f_code", None)
+        if event == "c_call":
+            code = getattr(getattr(arg, "py_func", None), "__code__", None)
+        filename = getattr(code, "co_filename", "")
+        if filename.startswith(str(package)):
+            seen.add(filename)
+
+    sys.setprofile(note)
+    try:
+        reachability.build_map(pr2, TINY)
+    finally:
+        sys.setprofile(None)
+    modules = {
+        ".".join(Path(f).resolve().relative_to(package.parent).with_suffix("").parts) for f in seen
+    }
+    assert "hsplan.world.collision" in modules  # the trace saw the self-collision check
+    assert modules <= set(reachability.BUILDER_MODULES), sorted(
+        modules - set(reachability.BUILDER_MODULES)
+    )
 
 
 def test_intact_file_is_read_without_the_lock(

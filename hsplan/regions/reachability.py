@@ -5,14 +5,19 @@ self-colliding ones are dropped; the end-effector poses of the rest are voxelise
 position bins [m] and roll-pitch-yaw bins [rad] of the base frame. Each occupied voxel keeps
 its sample count (the reachability score) and one arm configuration that lands in it (a seed
 for inverse kinematics). The map depends only on the robot, so it is built once and cached,
-keyed by a hash of the robot config, its URDF and SRDF, the parameters and the format. A cache
+keyed by a hash of the robot config, its URDF and SRDF, the parameters, the format and the
+code that builds it (the source of :data:`BUILDER_MODULES` and the versions of the libraries
+that compute its numbers), so that a map built by other code is never served. A cache
 file carries the sha256 of its arrays: a damaged one is rebuilt with a :class:`CacheWarning`,
 never used; processes building the same file at once take turns on a lock file next to it.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib
+import importlib.util
 import json
 import logging
 import os
@@ -44,6 +49,24 @@ except ImportError:  # pragma: no cover - not POSIX: caches are built without a 
 FORMAT_VERSION = 3
 #: Environment variable overriding the default cache folder.
 CACHE_ENV = "HSPLAN_CACHE_DIR"
+#: hsplan's modules whose code decides what a map holds (arm samples, the self-collision
+#: check that drops some, end-effector poses, voxels, sphere covers). Their source is part of
+#: the fingerprint; tests/test_reachability_cache.py checks that building a map runs the code
+#: of no other hsplan module.
+BUILDER_MODULES = (
+    "hsplan.regions.reachability",
+    "hsplan.regions.grid",
+    "hsplan.robot.model",
+    "hsplan.robot.limits",
+    "hsplan.world.bodies",
+    "hsplan.world.certify",
+    "hsplan.world.collision",
+    "hsplan.world.floor",
+    "hsplan.world.shapes",
+    "hsplan.world.spheres",
+)
+#: Libraries whose arithmetic a map holds: poses (pinocchio), contacts (coal), the rest.
+BUILDER_LIBRARIES = ("numpy", "pinocchio", "coal", "numba")
 
 
 class ReachabilityParams(BaseModel):
@@ -93,9 +116,25 @@ def default_cache_dir() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "hsplan"
 
 
+@functools.cache
+def builder_digest() -> str:
+    """sha256 of the code that builds a map: the source of each of :data:`BUILDER_MODULES`
+    and the version of each of :data:`BUILDER_LIBRARIES`."""
+    digest = hashlib.sha256()
+    for name in BUILDER_MODULES:
+        spec = importlib.util.find_spec(name)
+        origin = spec.origin if spec is not None else None
+        digest.update(name.encode())
+        digest.update(Path(origin).read_bytes() if origin else b"(no source)")
+    for library in BUILDER_LIBRARIES:
+        module = importlib.import_module(library)
+        digest.update(f"{library} {getattr(module, '__version__', '?')}".encode())
+    return digest.hexdigest()
+
+
 def robot_fingerprint(robot: RobotModel, params: ReachabilityParams) -> str:
     """Hash of everything the map depends on: config (not its description), URDF, SRDF,
-    parameters, format."""
+    parameters, format and the code that builds it (:func:`builder_digest`)."""
     digest = hashlib.sha256()
     # The drive does not change where the arm reaches: a config differing only by it shares
     # the map (and configs written before drives existed keep theirs).
@@ -107,6 +146,7 @@ def robot_fingerprint(robot: RobotModel, params: ReachabilityParams) -> str:
             digest.update(Path(path).read_bytes())
     digest.update(params.model_dump_json().encode())
     digest.update(str(FORMAT_VERSION).encode())
+    digest.update(builder_digest().encode())
     return digest.hexdigest()
 
 
