@@ -15,7 +15,13 @@ from hsplan.errors import EXIT_INTERRUPTED
 def main() -> None:
     """Load the command line and run it. Commands turn a Ctrl-C into exit code 130 themselves;
     one that comes before a command runs (while modules load, or while typer builds the
-    command line from the functions' signatures) ends here the same way."""
+    command line from the functions' signatures) ends here the same way. ``hsplan
+    --version`` alone is answered before the command line loads, as its callback would."""
+    if sys.argv[1:] == ["--version"]:
+        from hsplan._version import __version__
+
+        sys.stdout.write(f"hsplan {__version__}\n")
+        return
     try:
         from hsplan.cli import app
 

@@ -212,3 +212,19 @@ def test_schema_unknown_kind() -> None:
     result = runner.invoke(app, ["schema", "planner"])
     assert result.exit_code == 2
     assert "scene" in result.stderr and "robot" in result.stderr
+
+
+def test_version_is_answered_before_the_command_line_loads() -> None:
+    """`hsplan --version` prints what the typer callback prints, without importing the
+    commands (numba, pinocchio, the planners)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.argv = ['hsplan', '--version']; from hsplan.__main__ import main; "
+        "main(); print(sorted(m for m in sys.modules if m.startswith('hsplan')))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    printed, loaded = done.stdout.splitlines()
+    assert printed == runner.invoke(app, ["--version"]).stdout.strip()
+    assert "hsplan.cli" not in loaded, loaded

@@ -56,6 +56,7 @@ CACHE_ENV = "HSPLAN_CACHE_DIR"
 BUILDER_MODULES = (
     "hsplan.regions.reachability",
     "hsplan.regions.grid",
+    "hsplan.robot.kinematics",
     "hsplan.robot.model",
     "hsplan.robot.limits",
     "hsplan.world.bodies",

@@ -21,6 +21,7 @@ from hsplan.config.robot import ModelSource, RobotConfig
 from hsplan.errors import RobotModelError, UnknownNameError
 from hsplan.io import not_a_file
 from hsplan.robot.drive import make_drive
+from hsplan.robot.kinematics import Chain
 from hsplan.robot.limits import applied_limits
 
 JointKind = Literal["revolute", "continuous", "prismatic"]
@@ -171,6 +172,8 @@ class RobotModel:
         self._placements = [
             np.asarray(model.jointPlacements[j].homogeneous) for j in range(model.njoints)
         ]
+        #: The chain compiled for batched forward kinematics (:mod:`hsplan.robot.kinematics`)
+        self.chain = Chain.of(model, [(j.pin_id, j.kind, j.axis) for j in self.arm_joints])
         self._motion: list[tuple[np.ndarray, np.ndarray]] = []
         for arm_joint in self.arm_joints:
             if arm_joint.kind == "prismatic":
@@ -292,8 +295,13 @@ class RobotModel:
         """World placements of every reduced-model joint for a batch of configurations.
 
         ``qs`` has shape (N, dof); the result has shape (N, njoints, 4, 4), joint 0 being the
-        world. Pure numpy, agreeing with pinocchio's forward kinematics.
+        world. Compiled (:mod:`hsplan.robot.kinematics`), agreeing with
+        :meth:`joint_placements_reference` and pinocchio's forward kinematics.
         """
+        return self.chain.joint_placements(qs)
+
+    def joint_placements_reference(self, qs: np.ndarray) -> np.ndarray:
+        """:meth:`joint_placements` in plain numpy: the compiled chain's reference."""
         qs = np.atleast_2d(qs)
         n = qs.shape[0]
         out = np.empty((n, self.pin_model.njoints, 4, 4))

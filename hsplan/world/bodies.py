@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from hsplan.robot.kinematics import sphere_centres
+
 
 class BodySpheres:
     """Spheres of every robot body in the bodies' parent-joint frames.
@@ -49,6 +51,15 @@ class BodySpheres:
 
     def world(self, placements: np.ndarray) -> np.ndarray:
         """World centres in (S, 3, N) layout for joint placements (N, J, 4, 4) [m].
+
+        Configurations on the last axis make gathers of spheres contiguous copies. Compiled
+        (:func:`hsplan.robot.kinematics.sphere_centres`); :meth:`world_reference` is its
+        numpy reference.
+        """
+        return sphere_centres(placements, self.local, self.joint)
+
+    def world_reference(self, placements: np.ndarray) -> np.ndarray:
+        """:meth:`world` in numpy, by BLAS products.
 
         Configurations on the last axis make gathers of spheres contiguous copies, which
         numpy does far faster than gathers on an inner axis. Each joint's block is one small
