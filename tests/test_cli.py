@@ -228,3 +228,26 @@ def test_version_is_answered_before_the_command_line_loads() -> None:
     printed, loaded = done.stdout.splitlines()
     assert printed == runner.invoke(app, ["--version"]).stdout.strip()
     assert "hsplan.cli" not in loaded, loaded
+
+
+def test_the_command_line_loads_without_the_planners() -> None:
+    """Loading the command line (what `hsplan --help`, `scenes` or `schema` wait for) imports
+    no planner, problem, robot model, numba, pinocchio, coal, scipy or TOPP-RA: each command
+    imports what it needs when it runs."""
+    import subprocess
+    import sys
+
+    heavy = [
+        "numba",
+        "pinocchio",
+        "coal",
+        "scipy",
+        "toppra",
+        "matplotlib",
+        "hsplan.planning",
+        "hsplan.problem",
+        "hsplan.robot.model",
+    ]
+    code = f"import sys, hsplan.cli; print([m for m in {heavy!r} if m in sys.modules])"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]", done.stdout

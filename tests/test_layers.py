@@ -17,6 +17,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "hsplan"
 #: config, so it sits with ``problem``, which assembles the same layers.
 LAYERS = {
     "_version": 0,
+    "defaults": 0,
+    "lazy": 0,
     "errors": 0,
     "io": 0,
     "limits": 0,

@@ -21,13 +21,14 @@ from typing import Any
 
 from pydantic import Field, field_validator, model_validator
 
+from hsplan import defaults
 from hsplan.config.base import Coordinate, FileName, Frozen
 from hsplan.config.loading import load_model
 from hsplan.limits import MAX_SAMPLES, MAX_SEED, MAX_TIME, MAX_TRIALS
 
 #: Simplification time of a run [s]: ``hsplan plan``'s default (``SimplifyOptions().time``),
 #: repeated here so that reading a bench file does not load the planners.
-DEFAULT_SIMPLIFY_TIME = 0.5
+DEFAULT_SIMPLIFY_TIME = defaults.DEFAULT_SIMPLIFY_TIME
 
 
 class Entry(Frozen):

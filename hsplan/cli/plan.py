@@ -22,6 +22,7 @@ from hsplan.cli.output import (
 )
 from hsplan.config.data import resolve_scene
 from hsplan.config.loading import load_scene
+from hsplan.defaults import DEFAULT_PLANNER, DEFAULT_SIMPLIFY_TIME
 from hsplan.errors import (
     GoalUnreachableError,
     HsplanError,
@@ -30,8 +31,6 @@ from hsplan.errors import (
 )
 from hsplan.io import check_distinct, check_output, write_atomic
 from hsplan.limits import MAX_RATE, MAX_SAMPLES, MAX_SEED, MAX_TIME
-from hsplan.planning.registry import DEFAULT_PLANNER
-from hsplan.problem import load_problem
 from hsplan.trajectory import DEFAULT_RATE
 
 
@@ -100,7 +99,7 @@ def plan(
             help="Time for simplifying the path after planning [s] (with --max-samples and no "
             "--time: 25 rounds instead, deterministic).",
         ),
-    ] = 0.5,
+    ] = DEFAULT_SIMPLIFY_TIME,
     raw: Annotated[
         bool,
         typer.Option("--raw", help="Keep the planner's own path: no simplification."),
@@ -141,6 +140,7 @@ def plan(
     from hsplan.planning import plan as run_plan
     from hsplan.planning.registry import make_planner, parse_overrides, resolve_params
     from hsplan.planning.roadmaps import keep_file, recall_file
+    from hsplan.problem import load_problem
 
     with user_errors():
         scene_path = resolve_scene(scene)

@@ -28,8 +28,6 @@ from hsplan.errors import (
 )
 from hsplan.io import check_distinct, check_output, write_atomic
 from hsplan.limits import MAX_REACH_SAMPLES, MAX_SEED
-from hsplan.problem import load_problem
-from hsplan.robot.model import RobotModel
 
 
 @app.command()
@@ -78,7 +76,9 @@ def regions(
     """Manipulation regions R_m: `hsplan regions precompute --robot NAME` builds and caches the
     arm's reachability map; `hsplan regions SCENE` computes R_m for a scene and writes the grid
     (.npz), a JSON summary beside it and, with --plot, a PNG."""
+    from hsplan.problem import load_problem
     from hsplan.regions.reachability import ReachabilityParams, load_or_build
+    from hsplan.robot.model import RobotModel
 
     with (
         interruptible("nothing written (a reachability map being built is not kept)"),

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 import typer
@@ -23,7 +23,9 @@ from hsplan.config.loading import load_robot_config
 from hsplan.errors import ConfigError, HsplanError
 from hsplan.io import not_a_file
 from hsplan.limits import MAX_SEED
-from hsplan.robot.model import RobotModel
+
+if TYPE_CHECKING:
+    from hsplan.robot.model import RobotModel
 
 robots_app = typer.Typer(
     help="List the robot configs found ($HSPLAN_CONFIG_DIR, ./configs, bundled), show or check "
@@ -112,6 +114,8 @@ def robots(
         return
     with user_errors():
         if show is not None:
+            from hsplan.robot.model import RobotModel
+
             config, path = load_robot_config(show)
             details = robot_details(RobotModel(config, path))
             if as_json:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 from time import perf_counter
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -26,8 +26,10 @@ from hsplan.errors import (
     HsplanError,
 )
 from hsplan.limits import MAX_SEED
-from hsplan.problem import Problem, build_problem
-from hsplan.robot.model import RobotModel
+
+if TYPE_CHECKING:
+    from hsplan.problem import Problem
+    from hsplan.robot.model import RobotModel
 
 
 def problem_summary(
@@ -85,6 +87,9 @@ def validate(
 ) -> None:
     """Load each scene and its robot, check the start and resolve the goal (of every step of
     a task)."""
+    from hsplan.problem import build_problem
+    from hsplan.robot.model import RobotModel
+
     robots: dict[Path, RobotModel] = {}
     records: list[dict[str, Any]] = []
     failures = 0

@@ -28,6 +28,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from hsplan import defaults
 from hsplan.config.data import find_config
 from hsplan.config.loading import load_yaml_mapping, parse_yaml
 from hsplan.errors import ConfigError, UnknownNameError, one_line
@@ -45,9 +46,9 @@ NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_.:-]{0,63}")
 
 BUILTIN = "hsplan"
 
-#: The planner ``hsplan plan`` and :func:`hsplan.plan` use unless told otherwise (coupled: it
-#: reaches a first path soonest in open rooms; see the README's benchmarks).
-DEFAULT_PLANNER = "coupled"
+#: The planner ``hsplan plan`` and :func:`hsplan.plan` use unless told otherwise
+#: (:data:`hsplan.defaults.DEFAULT_PLANNER`).
+DEFAULT_PLANNER = defaults.DEFAULT_PLANNER
 
 _BUILTINS: tuple[type[Planner], ...] = (
     CoupledPlanner,

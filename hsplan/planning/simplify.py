@@ -48,6 +48,7 @@ from time import perf_counter
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from hsplan.defaults import DEFAULT_SIMPLIFY_TIME
 from hsplan.limits import MAX_TIME
 from hsplan.planning.engine import edges
 from hsplan.robot.drive import Drive
@@ -84,7 +85,7 @@ class SimplifyOptions(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     time: float | None = Field(
-        default=0.5,
+        default=DEFAULT_SIMPLIFY_TIME,
         gt=0,
         le=MAX_TIME,
         description="Wall-clock limit [s]; None: the round budget alone (deterministic).",

@@ -26,9 +26,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from toppra.interpolator import AbstractGeometricPath
 
+from hsplan.lazy import deferred
 from hsplan.robot.metric import distance
+
+with deferred("matplotlib", "matplotlib.pyplot"):  # TOPP-RA's plotting helpers, never called
+    from toppra.interpolator import AbstractGeometricPath
 
 
 @dataclass(frozen=True)

@@ -34,14 +34,17 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import toppra.algorithm
-import toppra.constraint
 
 from hsplan.errors import HsplanError
+from hsplan.lazy import deferred
 from hsplan.limits import MAX_TRAJECTORY_SAMPLES
 from hsplan.robot.drive import DriveKind
 from hsplan.robot.metric import difference, wrap_angle
 from hsplan.trajectory.blend import BlendedPath, Corners, blend_states, corners
+
+with deferred("matplotlib", "matplotlib.pyplot"):  # TOPP-RA's plotting helpers, never called
+    import toppra.algorithm
+    import toppra.constraint
 
 #: Largest blend deviation from a corner (Euclidean, [m] and [rad] alike).
 DEFAULT_DEVIATION = 0.1
