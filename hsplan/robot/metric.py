@@ -18,7 +18,13 @@ def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
 def difference(a: np.ndarray, b: np.ndarray, wraps: np.ndarray) -> np.ndarray:
     """Shortest signed difference b - a per entry; wrapping entries go the short way round."""
     delta = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
-    return np.where(wraps, wrap_angle(delta), delta)
+    # Only the wrapping columns (the heading, continuous joints) pay for the float modulo.
+    columns = np.flatnonzero(wraps)
+    if len(columns) and delta.ndim:
+        delta[..., columns] = wrap_angle(delta[..., columns])
+    elif len(columns):
+        delta = wrap_angle(delta)
+    return delta
 
 
 def distance(a: np.ndarray, b: np.ndarray, weights: np.ndarray, wraps: np.ndarray) -> np.ndarray:

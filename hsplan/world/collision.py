@@ -13,7 +13,7 @@ The filter, in the order it runs:
 1. self pairs whose relative pose one or two arm joints set: certified-free tables over
    those joints (:mod:`hsplan.world.certify`), one lookup per state;
 2. the other self pairs: coarse sphere covers of both bodies (:mod:`hsplan.world.spheres`),
-   sphere against sphere;
+   sphere against sphere, for a batch in one compiled call (:mod:`hsplan.world.self_spheres`);
 3. robot-obstacle pairs: a floor grid lists the obstacles within the robot's reach of where
    the base stands (:class:`~hsplan.world.shapes.ReachGrid`), then every coarse sphere is
    tested against a distance lower bound of each of them.
@@ -44,6 +44,7 @@ import pinocchio as pin
 
 from hsplan.errors import RobotModelError
 from hsplan.robot.model import RobotModel
+from hsplan.world import self_spheres
 from hsplan.world.bodies import BodySpheres, transform_points
 from hsplan.world.certify import certify_box
 from hsplan.world.floor import SolidFloor, base_points
@@ -193,8 +194,6 @@ class CollisionChecker:
         radii = self._coarse.radius
         self._self_reach = radii[self._self_a] + radii[self._self_b]  #: contact distance [m]
         self._self_reach2 = self._self_reach**2
-        # The float32 batch test pads by 1e-5 m, ten times its worst round-off.
-        self._self_reach2_32 = ((self._self_reach + 1e-5) ** 2).astype(np.float32)[:, None]
         # Self pair of each sphere pair.
         self._self_pair_of = np.repeat(
             self._self_pairs, np.diff(np.append(self._self_starts, len(self._self_a)))
@@ -514,7 +513,7 @@ class CollisionChecker:
             clearances.append(np.full(len(n), -np.inf))
         centers = self._coarse.world(placements)  # (S, 3, N)
         if len(self._self_pairs):
-            self._self_suspects(placements, centers, states, pairs, clearances)
+            self._self_suspects(centers, states, pairs, clearances)
         if self.field.count:
             self._obstacle_suspects(placements, centers, states, pairs, clearances)
         if not states:  # nothing tabled, no self pairs left to check, no obstacles
@@ -526,39 +525,25 @@ class CollisionChecker:
 
     def _self_suspects(
         self,
-        placements: np.ndarray,
         centers: np.ndarray,
         states: list[np.ndarray],
         pairs: list[np.ndarray],
         clearances: list[np.ndarray],
     ) -> None:
-        """Append the untabled self pairs whose coarse spheres overlap, once per state."""
-        # Float32, relative to the base position: coordinates of at most a few metres keep
-        # round-off below 1e-6 m, far inside the 1e-5 m padding of _self_reach2_32; half the
-        # memory traffic of the gathers below.
-        local = np.empty(centers.shape, dtype=np.float32)
-        np.subtract(centers[:, :2], placements[:, 1, :2, 3].T, out=local[:, :2])
-        local[:, 2] = centers[:, 2]
-        delta = np.take(local, self._self_a, axis=0)
-        delta -= np.take(local, self._self_b, axis=0)
-        delta *= delta
-        d2 = delta[:, 0] + delta[:, 1] + delta[:, 2]  # (sphere pairs, N)
-        # Few sphere pairs are near: their (sphere pair, state) list is far cheaper than a
-        # reduction over all sphere pairs. Several sphere pairs may flag one pair: keep its
-        # smallest clearance.
-        k, n = _nonzero(d2 <= self._self_reach2_32)
-        if not len(k):
-            return
-        clearance = np.sqrt(d2[k, n]) - self._self_reach[k]
-        key = n * self._checked_pairs + self._self_pair_of[k]
-        order = np.lexsort((clearance, key))
-        key = key[order]
-        first = np.ones(len(key), dtype=bool)
-        first[1:] = key[1:] != key[:-1]
-        key = key[first]
-        states.append(key // self._checked_pairs)
-        pairs.append(key % self._checked_pairs)
-        clearances.append(clearance[order][first])
+        """Append the untabled self pairs whose coarse spheres overlap, once per state, with
+        the smallest clearance of their sphere pairs (:mod:`hsplan.world.self_spheres`)."""
+        state, pair, clearance = self_spheres.suspects(
+            centers,
+            self._self_a,
+            self._self_b,
+            self._self_reach,
+            self._self_starts,
+            self._self_pairs,
+        )
+        if len(state):
+            states.append(state)
+            pairs.append(pair)
+            clearances.append(clearance)
 
     def _obstacle_suspects(
         self,

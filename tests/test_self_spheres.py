@@ -1,0 +1,59 @@
+"""The compiled self-pair filter (hsplan.world.self_spheres) against its numpy reference."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hsplan.config.loading import load_robot_config
+from hsplan.robot.metric import difference, wrap_angle
+from hsplan.robot.model import RobotModel
+from hsplan.world import self_spheres
+from hsplan.world.collision import CollisionChecker
+
+
+@pytest.mark.parametrize("name", ["pr2_right_arm", "tiago"])
+def test_the_kernel_names_the_reference_suspects(name: str) -> None:
+    """Same (state, pair) suspects and clearances on 2,000 random states (in range and
+    beyond), also for states with nothing touching and an empty batch."""
+    config, path = load_robot_config(name)
+    robot = RobotModel(config, path)
+    checker = CollisionChecker(robot, [])
+    rng = np.random.default_rng(0)
+    qs = np.zeros((2000, robot.dof))
+    qs[:, 3:] = rng.uniform(robot.arm_lower - 0.3, robot.arm_upper + 0.3, (2000, robot.dof - 3))
+    qs[:, :3] = rng.uniform(-5.0, 5.0, (2000, 3))
+    centres = checker._coarse.world(robot.joint_placements(qs))
+    layout = (
+        checker._self_a,
+        checker._self_b,
+        checker._self_reach,
+        checker._self_starts,
+        checker._self_pairs,
+    )
+    for batch in (centres, centres[:, :, :1], centres[:, :, :0]):
+        got = self_spheres.suspects(batch, *layout)
+        want = self_spheres.suspects_reference(batch, *layout)
+        order_got = np.lexsort((got[0], got[1]))
+        order_want = np.lexsort((want[0], want[1]))
+        np.testing.assert_array_equal(got[0][order_got], want[0][order_want])
+        np.testing.assert_array_equal(got[1][order_got], want[1][order_want])
+        np.testing.assert_allclose(got[2][order_got], want[2][order_want], rtol=0, atol=1e-12)
+    assert len(self_spheres.suspects(centres, *layout)[0]) > 0  # the test saw suspects
+
+
+def test_difference_wraps_only_the_wrapping_entries() -> None:
+    """The same numbers as wrapping every entry and choosing, for any broadcast shape."""
+    rng = np.random.default_rng(1)
+    wraps = np.array([False, False, True, False, True, False, False])
+    for a_shape, b_shape in (
+        ((7,), (7,)),
+        ((4, 7), (4, 7)),
+        ((7,), (3, 5, 7)),
+        ((2, 1, 7), (6, 7)),
+    ):
+        a, b = rng.uniform(-9, 9, a_shape), rng.uniform(-9, 9, b_shape)
+        expected = np.where(wraps, wrap_angle(b - a), b - a)
+        np.testing.assert_array_equal(difference(a, b, wraps), expected)
+    np.testing.assert_array_equal(difference(np.zeros(7), np.ones(7), np.zeros(7, bool)), 1.0)
+    assert difference(1.0, 8.0, np.array(True)) == pytest.approx(7.0 - 2 * np.pi)
