@@ -16,7 +16,10 @@ The filter, in the order it runs:
    sphere against sphere, for a batch in one compiled call (:mod:`hsplan.world.self_spheres`);
 3. robot-obstacle pairs: a floor grid lists the obstacles within the robot's reach of where
    the base stands (:class:`~hsplan.world.shapes.ReachGrid`), then every coarse sphere is
-   tested against a distance lower bound of each of them.
+   tested against a distance lower bound of each of them, in one compiled call
+   (:mod:`hsplan.world.obstacle_spheres`).
+
+The suspects meet coal by state, most overlapping first (:mod:`hsplan.world.suspect_order`).
 
 Self pairs between bodies that never move relative to each other (torso, head and left arm
 locked onto the base) are checked once, when the checker is built, and stay in the exact
@@ -44,7 +47,7 @@ import pinocchio as pin
 
 from hsplan.errors import RobotModelError
 from hsplan.robot.model import RobotModel
-from hsplan.world import self_spheres
+from hsplan.world import obstacle_spheres, self_spheres, suspect_order
 from hsplan.world.bodies import BodySpheres, transform_points
 from hsplan.world.certify import certify_box
 from hsplan.world.floor import SolidFloor, base_points
@@ -156,6 +159,7 @@ class CollisionChecker:
             )
         else:
             self._fine, self._coarse, _ = cached
+        self._field_arrays = (self.field.origin, self.field.rot_t, self.field.half, self.field.rho)
         # Body-obstacle pair index per stored coarse body (the coarse storage order).
         self._obstacle_pair_stored = self._obstacle_pair[self._coarse.order]
         self._pin_idx = np.array([j.idx_q for j in robot.arm_joints])
@@ -520,7 +524,7 @@ class CollisionChecker:
             empty = np.zeros(0, dtype=np.int64)
             return empty, empty
         state = np.concatenate(states)
-        order = np.lexsort((np.concatenate(clearances), state))
+        order = suspect_order.by_state(state, np.concatenate(clearances), len(qs))
         return state[order], np.concatenate(pairs)[order]
 
     def _self_suspects(
@@ -560,15 +564,21 @@ class CollisionChecker:
         if not len(cand):
             return
         # Stage 1: coarse spheres of every body against each nearby obstacle; per body,
-        # the smallest clearance of its spheres.
+        # the smallest clearance of its spheres (hsplan.world.obstacle_spheres).
         coarse = self._coarse
-        dist = self.field.distances_columns(np.take(centers, cand, axis=2), cand_obstacle)
-        dist -= coarse.radius[:, None]  # (S, C)
-        body_clearance = np.minimum.reduceat(dist, coarse.segment_starts, axis=0)
-        stored, hit_c = _nonzero(body_clearance <= 0.0)
-        states.append(cand[hit_c])
-        pairs.append(self._obstacle_pair_stored[stored, cand_obstacle[hit_c]])
-        clearances.append(body_clearance[stored, hit_c])
+        state, pair, clearance = obstacle_spheres.suspects(
+            centers,
+            coarse.radius,
+            coarse.segment_starts,
+            cand,
+            cand_obstacle,
+            self._field_arrays,
+            self._obstacle_pair_stored,
+        )
+        if len(state):
+            states.append(state)
+            pairs.append(pair)
+            clearances.append(clearance)
 
     def _obstacle_suspects_one(self, world: np.ndarray, index: np.ndarray) -> list[int]:
         """One state's obstacle pairs the coarse spheres cannot clear.

@@ -1,4 +1,6 @@
-"""The compiled self-pair filter (hsplan.world.self_spheres) against its numpy reference."""
+"""The collision filter's compiled kernels against their numpy references: self pairs
+(hsplan.world.self_spheres), robot-obstacle pairs (hsplan.world.obstacle_spheres) and the
+order of the exact checks (hsplan.world.suspect_order)."""
 
 from __future__ import annotations
 
@@ -6,10 +8,14 @@ import numpy as np
 import pytest
 
 from hsplan.config.loading import load_robot_config
+from hsplan.problem import load_problem
 from hsplan.robot.metric import difference, wrap_angle
 from hsplan.robot.model import RobotModel
-from hsplan.world import self_spheres
+from hsplan.world import obstacle_spheres, self_spheres, suspect_order
+from hsplan.world.bodies import transform_points
 from hsplan.world.collision import CollisionChecker
+
+from .conftest import SCENES
 
 
 @pytest.mark.parametrize("name", ["pr2_right_arm", "tiago"])
@@ -57,3 +63,43 @@ def test_difference_wraps_only_the_wrapping_entries() -> None:
         np.testing.assert_array_equal(difference(a, b, wraps), expected)
     np.testing.assert_array_equal(difference(np.zeros(7), np.ones(7), np.zeros(7, bool)), 1.0)
     assert difference(1.0, 8.0, np.array(True)) == pytest.approx(7.0 - 2 * np.pi)
+
+
+@pytest.mark.parametrize("scene", ["p3_shelf", "l2_house", "m1_office"])
+def test_obstacle_suspects_are_the_references_to_the_bit(scene: str) -> None:
+    """Boxes (rotated too), cylinders, spheres and map cells: the same suspects in the same
+    order with the same clearances, on 1,000 states uniform in the scene's bounds."""
+    problem = load_problem(SCENES / f"{scene}.yaml")
+    checker = problem.checker
+    qs = np.random.default_rng(2).uniform(problem.lower, problem.upper, (1000, len(problem.lower)))
+    placements = checker.robot.joint_placements(qs)
+    centres = checker._coarse.world(placements)
+    anchor = placements[:, 1, :2]
+    cand, obstacle = checker._reach_grid.pairs(transform_points(anchor, checker._reach_center))
+    assert len(cand) > 0
+    arguments = (
+        centres,
+        checker._coarse.radius,
+        checker._coarse.segment_starts,
+        cand,
+        obstacle,
+        checker._field_arrays,
+        checker._obstacle_pair_stored,
+    )
+    got = obstacle_spheres.suspects(*arguments)
+    want = obstacle_spheres.suspects_reference(*arguments)
+    assert len(got[0]) > 0
+    for a, b in zip(got, want, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_the_order_of_exact_checks_is_lexsorts() -> None:
+    """By state, then clearance, ties (and -inf, the tabled pairs) in their given order."""
+    rng = np.random.default_rng(3)
+    for m, states in ((0, 5), (1, 1), (50, 3), (5000, 512)):
+        state = rng.integers(0, states, m)
+        clearance = rng.choice([-np.inf, -0.5, -0.25, 0.0, *rng.uniform(-1, 0, 4)], m)
+        np.testing.assert_array_equal(
+            suspect_order.by_state(state, clearance, states),
+            suspect_order.by_state_reference(state, clearance, states),
+        )
