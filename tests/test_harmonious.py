@@ -13,6 +13,7 @@ from hsplan.planning import Budget, plan
 from hsplan.planning.engine.lazyprm import LazyPRMStar
 from hsplan.planning.engine.parts import k_for
 from hsplan.planning.planners.goals import MultiGoal
+from hsplan.planning.planners.harmonious import HarmoniousPlanner
 from hsplan.planning.planners.harmonious_parts import (
     TAG_BASE,
     TAG_MANIPULATION,
@@ -178,8 +179,12 @@ def test_harmonious_repeats_and_counts_region_time() -> None:
     c = first.counters
     assert first.regions is not None and first.regions.source == "computed"
     assert 0 < c.time_regions <= c.time_total
-    assert first.initial_solution_time is not None
-    assert first.initial_solution_time >= c.time_regions
+    assert first.initial_solution_time is not None and first.cost_trace
+    # Regions are identified after the prelude's batch: a first path found later comes after
+    # them, one found in the prelude (as the coupled planner's own) before.
+    prelude = HarmoniousPlanner.Params().prelude
+    if first.cost_trace[0].samples > prelude:
+        assert first.initial_solution_time >= c.time_regions
     assert first.regions.vertices_manipulation + first.regions.vertices_base == c.vertices
     assert first.regions.vertices_manipulation > 0 and first.regions.vertices_base > 0
 

@@ -72,3 +72,58 @@ def test_a_chain_must_match_its_model(robot: RobotModel) -> None:
     arm = [(j.pin_id, j.kind, j.axis) for j in robot.arm_joints]
     with pytest.raises(ValueError, match="joints below the base"):
         Chain.of(robot.pin_model, arm[:-1])
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    return np.asarray(pin.AngleAxis(angle, axis / np.linalg.norm(axis)).matrix())
+
+
+def test_log6_is_pinocchios_also_near_zero_and_pi() -> None:
+    """The compiled SE3 logarithm against pinocchio's on random transforms, rotations of
+    every angle, the tiny and those within 1e-7 of pi included."""
+    from hsplan.robot.ik import _log6
+
+    rng = np.random.default_rng(4)
+    angles = [0.0, 1e-9, 1e-5, 1e-3, 0.5, 2.0, np.pi - 1e-2, np.pi - 1e-4, np.pi - 1e-7, np.pi]
+    angles += rng.uniform(0, np.pi, 30).tolist()
+    out = np.empty(6)
+    for angle in angles:
+        m = np.eye(4)
+        m[:3, :3] = _rotation(rng.normal(size=3), angle)
+        m[:3, 3] = rng.uniform(-2, 2, 3)
+        _log6(m, out)
+        truth = pin.log6(pin.SE3(m[:3, :3], m[:3, 3])).vector
+        if angle > np.pi - 1e-6:  # at pi the axis' sign is either: compare the transforms
+            back = pin.exp6(pin.Motion(out[:3], out[3:])).homogeneous
+            np.testing.assert_allclose(back, m, rtol=0, atol=1e-6, err_msg=f"angle {angle}")
+        else:
+            np.testing.assert_allclose(out, truth, rtol=0, atol=1e-8, err_msg=f"angle {angle}")
+
+
+def test_compiled_ik_solves_as_pinocchios(robot: RobotModel) -> None:
+    """On 40 reachable targets: every success of the compiled IK reaches its target, its
+    success is the pinocchio reference's on all but at most two, and its configuration the
+    reference's (to 1e-6) on all but at most four (a redundant arm clamped at a limit may
+    settle elsewhere on its self-motion after a round-off)."""
+    from hsplan.robot.ik import pose_error, solve_ik, solve_ik_reference
+
+    rng = np.random.default_rng(5)
+    same_success = same_configuration = 0
+    for _ in range(40):
+        base = rng.uniform([-1.0, -1.0, -np.pi], [1.0, 1.0, np.pi])
+        target = robot.ee_pose(
+            np.concatenate([base, rng.uniform(robot.arm_lower, robot.arm_upper)])
+        )
+        seed = int(rng.integers(1 << 30))
+        got = solve_ik(robot, base, target, np.random.default_rng(seed))
+        want = solve_ik_reference(robot, base, target, np.random.default_rng(seed))
+        if got.success:
+            position, rotation = pose_error(robot.ee_pose(got.configuration), target)
+            assert position <= 1e-3 and rotation <= 1e-2
+            assert np.all(got.configuration[3:] >= robot.arm_lower - 1e-12)
+            assert np.all(got.configuration[3:] <= robot.arm_upper + 1e-12)
+        same_success += got.success == want.success
+        same_configuration += bool(
+            np.allclose(got.configuration, want.configuration, rtol=0, atol=1e-6)
+        )
+    assert same_success >= 38 and same_configuration >= 36, (same_success, same_configuration)

@@ -63,8 +63,11 @@ BUILDER_MODULES = (
     "hsplan.world.certify",
     "hsplan.world.collision",
     "hsplan.world.floor",
+    "hsplan.world.obstacle_spheres",
+    "hsplan.world.self_spheres",
     "hsplan.world.shapes",
     "hsplan.world.spheres",
+    "hsplan.world.suspect_order",
 )
 #: Libraries whose arithmetic a map holds: poses (pinocchio), contacts (coal), the rest.
 BUILDER_LIBRARIES = ("numpy", "pinocchio", "coal", "numba")

@@ -71,7 +71,7 @@ class Chain:
     def joint_placements(self, qs: np.ndarray) -> np.ndarray:
         """World placements (N, J, 4, 4) of every joint for configurations ``qs`` (N, dof)."""
         qs = np.ascontiguousarray(np.atleast_2d(qs), dtype=np.float64)
-        return _placements(qs, self.parents, self.placements, self.kinds, self.axes, self.columns)
+        return placements_kernel(qs, self.parents, self.placements, self.kinds, self.axes, self.columns)
 
 
 def sphere_centres(placements: np.ndarray, local: np.ndarray, joints: np.ndarray) -> np.ndarray:
@@ -116,7 +116,7 @@ def _product(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:  # pragma: 
 
 
 @njit(cache=True)
-def _placements(qs, parents, placements, kinds, axes, columns):  # pragma: no cover
+def placements_kernel(qs, parents, placements, kinds, axes, columns):  # pragma: no cover
     n, joints = qs.shape[0], parents.shape[0]
     out = np.empty((n, joints, 4, 4))
     motion = np.empty((4, 4))
