@@ -71,7 +71,9 @@ class Chain:
     def joint_placements(self, qs: np.ndarray) -> np.ndarray:
         """World placements (N, J, 4, 4) of every joint for configurations ``qs`` (N, dof)."""
         qs = np.ascontiguousarray(np.atleast_2d(qs), dtype=np.float64)
-        return placements_kernel(qs, self.parents, self.placements, self.kinds, self.axes, self.columns)
+        return placements_kernel(
+            qs, self.parents, self.placements, self.kinds, self.axes, self.columns
+        )
 
 
 def sphere_centres(placements: np.ndarray, local: np.ndarray, joints: np.ndarray) -> np.ndarray:
