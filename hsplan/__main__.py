@@ -22,6 +22,13 @@ def main() -> None:
 
         sys.stdout.write(f"hsplan {__version__}\n")
         return
+    import signal
+
+    from hsplan.interrupt import interrupt_handler, interrupt_received
+
+    # Ctrl-C is recorded as well as raised from here on: one that CPython drops (raised inside
+    # a weakref callback while a module loads) still ends the command (hsplan.interrupt).
+    signal.signal(signal.SIGINT, interrupt_handler)
     try:
         from hsplan.cli import app
 
@@ -31,6 +38,9 @@ def main() -> None:
         _exit_interrupted()
     except SystemExit as done:
         if done.code == EXIT_INTERRUPTED:
+            _exit_interrupted()
+        if interrupt_received() and not done.code:
+            sys.stderr.write("interrupted: stopped while starting up\n")
             _exit_interrupted()
         raise
 

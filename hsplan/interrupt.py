@@ -12,6 +12,13 @@ SIGTERM counts as an interruption inside :func:`sigterm_interrupts` (``hsplan pl
 other long commands use it); otherwise it keeps its default, ending the process. Outside the
 main thread, where Python cannot install signal handlers, the flag is never set and a
 KeyboardInterrupt behaves as usual.
+
+Outside a planner, a command's Ctrl-C raises KeyboardInterrupt where the program is, and
+CPython drops one raised inside a weakref callback (a module lock's, while a module loads:
+"Exception ignored in ... _get_module_lock"), so the command would go on as if nothing
+happened. :func:`interrupt_handler` therefore also records the signal
+(:func:`interrupt_received`), and :func:`raise_if_interrupted` raises it again where a
+command commits its work: before a file is renamed into place and when the command ends.
 """
 
 from __future__ import annotations
@@ -32,6 +39,49 @@ class StopRequest:
         return self.requested
 
 
+#: Whether :func:`interrupt_handler` has run since :func:`forget_interrupt`.
+_RECEIVED: list[bool] = [False]
+
+
+def interrupt_handler(signum: int, frame: object) -> None:
+    """Python's default SIGINT handler (raise KeyboardInterrupt) that also records it."""
+    _RECEIVED[0] = True
+    raise KeyboardInterrupt
+
+
+def interrupt_received() -> bool:
+    """Whether a signal reached :func:`interrupt_handler` (see the module docstring)."""
+    return _RECEIVED[0]
+
+
+def raise_if_interrupted() -> None:
+    """KeyboardInterrupt if a signal reached :func:`interrupt_handler`, even one whose own
+    KeyboardInterrupt was dropped (the module docstring)."""
+    if _RECEIVED[0]:
+        raise KeyboardInterrupt
+
+
+def forget_interrupt() -> None:
+    """Start afresh: no signal received (a command's start, a test's)."""
+    _RECEIVED[0] = False
+
+
+@contextmanager
+def recorded_interrupts() -> Iterator[None]:
+    """Within the block SIGINT runs :func:`interrupt_handler`; the previous handler and the
+    record as it was come back afterwards (in the main thread; elsewhere nothing changes)."""
+    if not _main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, interrupt_handler)
+    before = _RECEIVED[0]
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        _RECEIVED[0] = before
+
+
 #: The request of the outermost active :func:`stop_on_signals` block, if any.
 _ACTIVE: list[StopRequest] = []
 #: Whether SIGTERM is an interruption (inside :func:`sigterm_interrupts`).
@@ -49,7 +99,7 @@ def sigterm_interrupts() -> Iterator[None]:
     if not _main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
+    previous = signal.signal(signal.SIGTERM, interrupt_handler)
     before = _SIGTERM[0]
     _SIGTERM[0] = True
     try:

@@ -7,6 +7,7 @@ import tempfile
 from pathlib import Path
 
 from hsplan.errors import HsplanError
+from hsplan.interrupt import raise_if_interrupted
 
 
 def output_problem(path: str | Path, *, create_parent: bool = False) -> str | None:
@@ -114,6 +115,7 @@ def write_atomic(path: str | Path, data: bytes | str, *, create_parent: bool = F
             os.fsync(handle.fileno())
         # mkstemp makes the file private (0600); give it the mode a plain open() would.
         os.chmod(tmp, _mode_of(path))
+        raise_if_interrupted()  # a Ctrl-C whose KeyboardInterrupt was dropped (hsplan.interrupt)
         os.replace(tmp, path)
     except OSError as exc:
         Path(tmp).unlink(missing_ok=True)

@@ -637,3 +637,32 @@ def test_one_ctrl_c_stops_every_stage_of_the_decoupled_planner() -> None:
     assert result.status is PlanStatus.INTERRUPTED
     assert [s.name for s in result.stages or []] == ["base"], "no stage after the interrupted one"
     assert result.stages is not None and result.stages[0].stopped_by == "interrupt"
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # the drop itself
+def test_a_ctrl_c_that_cpython_drops_still_stops_the_command(tmp_path: Path) -> None:
+    """A KeyboardInterrupt raised inside a weakref callback (as while a module loads) is
+    dropped by CPython; the recorded signal still stops the command before it writes."""
+    import gc
+    import weakref
+
+    import typer
+
+    from hsplan.cli.output import interruptible
+    from hsplan.interrupt import interrupt_handler, interrupt_received
+    from hsplan.io import write_atomic
+
+    class Thing:
+        pass
+
+    target = tmp_path / "out.txt"
+    with pytest.raises(typer.Exit) as stopped, interruptible("nothing written"):
+        thing = Thing()
+        ref = weakref.ref(thing, lambda _: interrupt_handler(signal.SIGINT, None))
+        del thing
+        gc.collect()  # the callback ran; its KeyboardInterrupt was dropped
+        assert ref() is None and interrupt_received()
+        write_atomic(target, "data")
+    assert stopped.value.exit_code == 130
+    assert list(tmp_path.iterdir()) == []
+    assert not interrupt_received()  # the record as it was before the command

@@ -64,11 +64,12 @@ def interruptible(what: str) -> Iterator[None]:
     SIGTERM is made to act like Ctrl-C (KeyboardInterrupt) inside the block, so that planners
     stop the same way and files being written are removed, never left half-written.
     """
-    from hsplan.interrupt import sigterm_interrupts
+    from hsplan.interrupt import raise_if_interrupted, recorded_interrupts, sigterm_interrupts
 
     try:
-        with sigterm_interrupts():
+        with recorded_interrupts(), sigterm_interrupts():
             yield
+            raise_if_interrupted()  # one whose KeyboardInterrupt CPython dropped
     except (KeyboardInterrupt, Exception) as error:
         if not _caused_by_interrupt(error):
             raise
