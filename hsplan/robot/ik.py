@@ -14,6 +14,7 @@ the tests compare it with.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,18 +67,10 @@ def solve_ik(
     compiled (module docstring).
     """
     chain = robot.chain
-    lower, upper = robot.arm_lower, robot.arm_upper
     bounded = np.array([j.kind != "continuous" for j in robot.arm_joints])
     target = np.ascontiguousarray(target, dtype=float)
-    base = np.asarray(base, dtype=float)
-    best: IkResult | None = None
-    iterations = 0
-    for attempt in range(attempts):
-        if attempt == 0 and seed_arm is not None:
-            arm = np.array(seed_arm, dtype=float)
-        else:
-            arm = rng.uniform(lower, upper)
-        q = np.concatenate([base, arm])
+
+    def descend(q: np.ndarray) -> tuple[np.ndarray, int]:
         used = _dls(
             q,
             target,
@@ -88,25 +81,26 @@ def solve_ik(
             chain.columns,
             robot.ee_joint,
             robot.ee_placement,
-            lower,
-            upper,
+            robot.arm_lower,
+            robot.arm_upper,
             bounded,
             max_iterations,
             damping,
             position_tolerance,
             orientation_tolerance,
         )
-        iterations += used
-        pos, rot = pose_error(robot.ee_pose(q), target)
-        success = pos <= 10 * position_tolerance and rot <= 10 * orientation_tolerance
-        result = IkResult(success, q, pos, rot, iterations, attempt + 1)
-        if best is None or pos + rot < best.position_error + best.orientation_error:
-            best = result
-        if success:
-            return result
-    assert best is not None
-    return IkResult(
-        False, best.configuration, best.position_error, best.orientation_error, iterations, attempts
+        return q, used
+
+    return _restarts(
+        robot,
+        base,
+        target,
+        rng,
+        seed_arm,
+        attempts,
+        position_tolerance,
+        orientation_tolerance,
+        descend,
     )
 
 
@@ -134,16 +128,12 @@ def solve_ik_reference(
     bounded = np.array([j.kind != "continuous" for j in robot.arm_joints])
     v_index = [model.joints[j.pin_id].idx_v for j in robot.arm_joints]
     goal = pin.SE3(target[:3, :3], target[:3, 3])
-    best: IkResult | None = None
-    iterations = 0
-    for attempt in range(attempts):
-        if attempt == 0 and seed_arm is not None:
-            arm = np.array(seed_arm, dtype=float)
-        else:
-            arm = rng.uniform(lower, upper)
-        q = np.concatenate([base, arm])
+    base = np.asarray(base, dtype=float)
+
+    def descend(q: np.ndarray) -> tuple[np.ndarray, int]:
+        used = 0
         for _ in range(max_iterations):
-            iterations += 1
+            used += 1
             q_pin = robot.to_pin(q)
             pin.framesForwardKinematics(model, data, q_pin)
             current = data.oMf[frame]
@@ -160,6 +150,45 @@ def solve_ik_reference(
             arm = q[3:] + step
             arm = np.where(bounded, np.clip(arm, lower, upper), wrap_angle(arm))
             q = np.concatenate([base, arm])
+        return q, used
+
+    return _restarts(
+        robot,
+        base,
+        target,
+        rng,
+        seed_arm,
+        attempts,
+        position_tolerance,
+        orientation_tolerance,
+        descend,
+    )
+
+
+def _restarts(
+    robot: RobotModel,
+    base: np.ndarray,
+    target: np.ndarray,
+    rng: np.random.Generator,
+    seed_arm: np.ndarray | None,
+    attempts: int,
+    position_tolerance: float,
+    orientation_tolerance: float,
+    descend: Callable[[np.ndarray], tuple[np.ndarray, int]],
+) -> IkResult:
+    """The attempts of both solvers: ``descend`` (the iterations of one attempt, from a full
+    configuration to the one reached and the iterations used) from ``seed_arm``, then from
+    uniform random arms; the first success, else the attempt closest to the target."""
+    base = np.asarray(base, dtype=float)
+    best: IkResult | None = None
+    iterations = 0
+    for attempt in range(attempts):
+        if attempt == 0 and seed_arm is not None:
+            arm = np.array(seed_arm, dtype=float)
+        else:
+            arm = rng.uniform(robot.arm_lower, robot.arm_upper)
+        q, used = descend(np.concatenate([base, arm]))
+        iterations += used
         pos, rot = pose_error(robot.ee_pose(q), target)
         success = pos <= 10 * position_tolerance and rot <= 10 * orientation_tolerance
         result = IkResult(success, q, pos, rot, iterations, attempt + 1)

@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from hsplan.world.shapes import box_gap2
+
 
 def suspects(
     centres: np.ndarray,
@@ -101,13 +103,7 @@ def _suspects(
                 dx = centres[s, 0, n] - origin[o, 0]
                 dy = centres[s, 1, n] - origin[o, 1]
                 dz = centres[s, 2, n] - origin[o, 2]
-                sq = 0.0
-                for a in range(3):
-                    along = rot_t[o, a, 0] * dx + rot_t[o, a, 1] * dy + rot_t[o, a, 2] * dz
-                    excess = abs(along) - half[o, a]
-                    if excess > 0.0:
-                        sq += excess * excess
-                gap = np.sqrt(sq) - rho[o] - radius[s]
+                gap = np.sqrt(box_gap2(rot_t, half, o, dx, dy, dz)) - rho[o] - radius[s]
                 if gap < best:
                     best = gap
             if best <= 0.0:
