@@ -251,3 +251,23 @@ def test_the_command_line_loads_without_the_planners() -> None:
     code = f"import sys, hsplan.cli; print([m for m in {heavy!r} if m in sys.modules])"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]", done.stdout
+
+
+def test_planning_and_timing_a_path_loads_neither_scipy_ndimage_nor_interpolate(
+    tmp_path: Path,
+) -> None:
+    """`hsplan plan` with coupled (problem, plan, simplification, TOPP-RA timing) imports
+    neither scipy.ndimage (0.2-0.4 s; the floor's distance transform is hsplan.world.edt) nor
+    scipy.interpolate (0.4 s; TOPP-RA's interpolators are deferred)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from hsplan.__main__ import main\n"
+        f"sys.argv = ['hsplan', 'plan', 'p1_table', '--planner', 'coupled', '--max-samples', "
+        f"'150', '--out', {str(tmp_path / 'r.json')!r}]\n"
+        "try:\n    main()\nexcept SystemExit as stop:\n    code = stop.code\n"
+        "print([m for m in ('scipy.ndimage', 'scipy.interpolate') if m in sys.modules], code)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.splitlines()[-1] in ("[] 0", "[] 1"), done.stdout

@@ -103,3 +103,24 @@ def test_the_order_of_exact_checks_is_lexsorts() -> None:
             suspect_order.by_state(state, clearance, states),
             suspect_order.by_state_reference(state, clearance, states),
         )
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_distance_transform_is_scipys(seed: int) -> None:
+    """hsplan.world.edt gives scipy.ndimage.distance_transform_edt's values (to rounding) on
+    random grids of several shapes and densities, lines and single cells included."""
+    from scipy import ndimage
+
+    from hsplan.world.edt import distance_to_solid
+
+    rng = np.random.default_rng(seed)
+    shapes = [(1, 1), (1, 17), (23, 1), (40, 31), (64, 64), (7, 90)]
+    for shape in shapes:
+        for density in (0.002, 0.05, 0.5, 0.98):
+            solid = rng.random(shape) < density
+            if not solid.any():
+                solid[rng.integers(shape[0]), rng.integers(shape[1])] = True
+            got = distance_to_solid(solid)
+            np.testing.assert_allclose(got, ndimage.distance_transform_edt(~solid), rtol=1e-12)
+            assert (got[solid] == 0).all()
+    assert np.isinf(distance_to_solid(np.zeros((3, 4), dtype=bool))).all()

@@ -46,3 +46,32 @@ def test_a_module_already_imported_is_left_alone() -> None:
     with deferred("numpy"):
         import numpy as again
     assert again is numpy
+
+
+def test_toppra_loads_without_scipy_interpolate_whose_names_still_work() -> None:
+    """A path is timed without importing scipy.interpolate; TOPP-RA's own spline
+    interpolator, which calls a lent name, imports it then and works."""
+    code = (
+        "import sys, numpy as np, hsplan.trajectory.timing\n"
+        "import toppra\n"
+        "print('scipy.interpolate' in sys.modules)\n"
+        "path = toppra.SplineInterpolator([0.0, 1.0, 2.0], [[0.0], [1.0], [0.0]])\n"
+        "print('scipy.interpolate' in sys.modules, round(float(path(0.5)[0]), 6))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.split() == ["False", "True", "0.75"]  # the parabola 2s - s^2, done.stdout
+
+
+def test_a_lent_name_resolves_on_use_and_dunders_are_not_lent() -> None:
+    saved = {key: sys.modules.pop(key) for key in list(sys.modules) if key == "colorsys"}
+    try:
+        with deferred("colorsys", lend_names=True):
+            from colorsys import rgb_to_hsv  # type: ignore[attr-defined]
+
+            assert "deferred colorsys.rgb_to_hsv" in repr(rgb_to_hsv)
+            assert not hasattr(sys.modules["colorsys"], "__path__")
+        assert "colorsys" not in sys.modules
+        assert rgb_to_hsv(1.0, 0.0, 0.0) == (0.0, 1.0, 1.0)
+        assert rgb_to_hsv.__name__ == "rgb_to_hsv"
+    finally:
+        sys.modules.update(saved)

@@ -21,7 +21,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from hsplan.limits import check_grid
 from hsplan.world.shapes import Shape
@@ -360,6 +359,8 @@ def generalized_voronoi(grid: FloorGrid, *, min_clearance: float = 0.0) -> Voron
 
     The graph (see :class:`Voronoi`) links 8-adjacent GVG cells.
     """
+    from scipy import ndimage  # ~0.2-0.4 s: imported by the commands that find passages only
+
     occupied = np.asarray(grid.occupied, dtype=bool)
     nx, ny = occupied.shape
     blocked = np.ones((nx + 2, ny + 2), dtype=bool)
@@ -410,6 +411,8 @@ def simple_table() -> np.ndarray:
     """For each 8-neighbourhood code (bit b set: neighbour _RING[b] in the set), whether the
     centre is a simple point: one 8-component of neighbours, one 4-component of background
     4-adjacent to the centre."""
+    from scipy import ndimage
+
     table = np.zeros(256, dtype=bool)
     four = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
     for code in range(256):

@@ -62,6 +62,7 @@ BUILDER_MODULES = (
     "hsplan.world.bodies",
     "hsplan.world.certify",
     "hsplan.world.collision",
+    "hsplan.world.edt",
     "hsplan.world.floor",
     "hsplan.world.obstacle_spheres",
     "hsplan.world.self_spheres",

@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from hsplan.lazy import deferred
+from hsplan.lazy import toppra_imports
 from hsplan.robot.metric import distance
 
-with deferred("matplotlib", "matplotlib.pyplot"):  # TOPP-RA's plotting helpers, never called
+with toppra_imports():  # plotting and interpolators hsplan never calls, deferred
     from toppra.interpolator import AbstractGeometricPath
 
 

@@ -36,13 +36,13 @@ from typing import Any
 import numpy as np
 
 from hsplan.errors import HsplanError
-from hsplan.lazy import deferred
+from hsplan.lazy import toppra_imports
 from hsplan.limits import MAX_TRAJECTORY_SAMPLES
 from hsplan.robot.drive import DriveKind
 from hsplan.robot.metric import difference, wrap_angle
 from hsplan.trajectory.blend import BlendedPath, Corners, blend_states, corners
 
-with deferred("matplotlib", "matplotlib.pyplot"):  # TOPP-RA's plotting helpers, never called
+with toppra_imports():  # plotting and interpolators hsplan never calls, deferred
     import toppra.algorithm
     import toppra.constraint
 

@@ -29,9 +29,9 @@ from dataclasses import dataclass
 import coal
 import numpy as np
 from numba import njit
-from scipy import ndimage
 
 from hsplan.limits import MAX_GRID_CELLS
+from hsplan.world.edt import distance_to_solid
 from hsplan.world.shapes import Shape
 
 #: Obstacles are shrunk by this much [m] before a cell counts as inside them.
@@ -80,11 +80,7 @@ class SolidFloor:
         hi = np.full((nx, ny), -np.inf)
         for shape in solid:
             _rasterise(shape, x0, y0, resolution, lo, hi)
-        solid_cells = np.isfinite(lo)
-        if solid_cells.any():
-            clear = ndimage.distance_transform_edt(~solid_cells) * resolution
-        else:
-            clear = np.full(lo.shape, np.inf)
+        clear = distance_to_solid(np.isfinite(lo)) * resolution
         return cls(float(x0), float(y0), resolution, lo, hi, points, clear)
 
     def certainly_colliding(self, poses: np.ndarray) -> np.ndarray:
