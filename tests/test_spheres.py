@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from hsplan.config.loading import load_robot_config
 from hsplan.config.scene import (
     BoxObstacle,
     CylinderObstacle,
@@ -26,7 +27,12 @@ from hsplan.robot.model import RobotModel
 from hsplan.world.certify import certify_box
 from hsplan.world.collision import CollisionChecker
 from hsplan.world.shapes import ReachGrid, Shape, ShapeField, build_shape
-from hsplan.world.spheres import cover_geometry, cover_triangles, merge_spheres
+from hsplan.world.spheres import (
+    cover_geometry,
+    cover_triangles,
+    cover_triangles_reference,
+    merge_spheres,
+)
 
 
 @pytest.fixture(scope="module")
@@ -122,6 +128,27 @@ def test_cover_triangles_of_random_meshes(radius: float) -> None:
     centers, radii = cover_triangles(triangles, radius)
     assert radii.max() <= radius + 1e-12
     _assert_covered(_surface_samples(triangles, 40, seed=1), centers, radii, f"r={radius}")
+
+
+@pytest.mark.parametrize("radius", [0.03, 0.06, 0.25])
+def test_the_compiled_cover_is_the_reference(radius: float) -> None:
+    """Same spheres in the same order as the numpy bisection, on random soups (degenerate
+    spreads included: coincident triangles force the median split) and the PR2's meshes."""
+    rng = np.random.default_rng(7)
+    soups = [rng.normal(scale=0.2, size=(n, 3, 3)) for n in (1, 2, 17, 60)]
+    soups.append(np.repeat(rng.normal(scale=0.01, size=(1, 3, 3)), 9, axis=0))
+    config, path = load_robot_config("pr2_right_arm")
+    for g in RobotModel(config, path).geom_model.geometryObjects[:12]:
+        if isinstance(g.geometry, coal.BVHModelBase) and radius > 0.05:  # numpy's is slow below
+            mesh = g.geometry
+            vertices = np.asarray(mesh.vertices(), dtype=float)
+            tris = [[mesh.tri_indices(i)[k] for k in range(3)] for i in range(mesh.num_tris)]
+            soups.append(vertices[np.array(tris)])
+    for soup in soups:
+        got, expected = cover_triangles(soup, radius), cover_triangles_reference(soup, radius)
+        assert got[0].shape == expected[0].shape
+        np.testing.assert_allclose(got[0], expected[0], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got[1], expected[1], rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize(

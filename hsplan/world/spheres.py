@@ -11,6 +11,7 @@ import hashlib
 
 import coal
 import numpy as np
+from numba import njit
 
 #: Covers of the meshes seen so far, in their own frame, by mesh content and radius bound.
 _MESH_COVERS: dict[tuple[bytes, float], tuple[np.ndarray, np.ndarray]] = {}
@@ -24,7 +25,26 @@ def cover_triangles(triangles: np.ndarray, max_radius: float) -> tuple[np.ndarra
     first; then groups of triangles are bisected along their longest extent until each
     group's bounding sphere (AABB centre, radius to the farthest vertex) has a radius of at
     most ``max_radius``. Each sphere contains all vertices of its triangles, hence (by
-    convexity) the triangles. Returns centres (k, 3) and radii (k,).
+    convexity) the triangles. Returns centres (k, 3) and radii (k,). The bisection is
+    compiled (:func:`_bisect`); :func:`cover_triangles_reference` is the same in numpy.
+    """
+    tris = _subdivide(np.asarray(triangles, dtype=float), max_radius)
+    if not len(tris):
+        return np.zeros((0, 3)), np.zeros(0)
+    return _bisect(np.ascontiguousarray(tris), float(max_radius))
+
+
+def cover_triangles_reference(
+    triangles: np.ndarray, max_radius: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Spheres covering every triangle of a surface mesh.
+
+    ``triangles`` has shape (m, 3, 3) [m]. Triangles larger than ``max_radius`` are split
+    first; then groups of triangles are bisected along their longest extent until each
+    group's bounding sphere (AABB centre, radius to the farthest vertex) has a radius of at
+    most ``max_radius``. Each sphere contains all vertices of its triangles, hence (by
+    convexity) the triangles. Returns centres (k, 3) and radii (k,). The tests' oracle of
+    :func:`cover_triangles`.
     """
     tris = _subdivide(np.asarray(triangles, dtype=float), max_radius)
     centers: list[np.ndarray] = []
@@ -48,6 +68,83 @@ def cover_triangles(triangles: np.ndarray, max_radius: float) -> tuple[np.ndarra
             left[np.argsort(keys, kind="stable")[: len(group) // 2]] = True
         stack.extend((group[left], group[~left]))
     return np.asarray(centers), np.asarray(radii)
+
+
+@njit(cache=True)
+def _bisect(tris: np.ndarray, max_radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`cover_triangles_reference`'s loop on index ranges of one permutation: a group
+    is a range, split stably (each side keeps its order), the left side pushed first."""
+    m = len(tris)
+    perm = np.arange(m)
+    spare = np.empty(m, dtype=np.int64)
+    keys = np.empty(m)
+    centers = np.empty((2 * m, 3))
+    radii = np.empty(2 * m)
+    stack = np.empty((2 * m + 2, 2), dtype=np.int64)
+    stack[0, 0], stack[0, 1] = 0, m
+    top = 1
+    count = 0
+    lo = np.empty(3)
+    hi = np.empty(3)
+    center = np.empty(3)
+    while top:
+        top -= 1
+        begin, end = stack[top, 0], stack[top, 1]
+        lo[:] = np.inf
+        hi[:] = -np.inf
+        for i in range(begin, end):
+            for v in range(3):
+                for a in range(3):
+                    x = tris[perm[i], v, a]
+                    lo[a] = min(lo[a], x)
+                    hi[a] = max(hi[a], x)
+        for a in range(3):
+            center[a] = 0.5 * (lo[a] + hi[a])
+        radius = 0.0
+        for i in range(begin, end):
+            for v in range(3):
+                dx = tris[perm[i], v, 0] - center[0]
+                dy = tris[perm[i], v, 1] - center[1]
+                dz = tris[perm[i], v, 2] - center[2]
+                radius = max(radius, np.sqrt(dx * dx + dy * dy + dz * dz))
+        if radius <= max_radius or end - begin == 1:
+            centers[count] = center
+            radii[count] = radius
+            count += 1
+            continue
+        axis = 0
+        for a in range(1, 3):
+            if hi[a] - lo[a] > hi[axis] - lo[axis]:
+                axis = a
+        n_left = 0
+        for i in range(begin, end):
+            t = perm[i]
+            keys[i] = (tris[t, 0, axis] + tris[t, 1, axis] + tris[t, 2, axis]) / 3.0
+            if keys[i] <= center[axis]:
+                n_left += 1
+        size = end - begin
+        if n_left == 0 or n_left == size:  # degenerate spread: a median split
+            order = np.argsort(keys[begin:end], kind="mergesort")
+            left = np.zeros(size, dtype=np.bool_)
+            left[order[: size // 2]] = True
+            n_left = size // 2
+        else:
+            left = np.empty(size, dtype=np.bool_)
+            for i in range(begin, end):
+                left[i - begin] = keys[i] <= center[axis]
+        a_at, b_at = begin, begin + n_left
+        for i in range(begin, end):
+            if left[i - begin]:
+                spare[a_at] = perm[i]
+                a_at += 1
+            else:
+                spare[b_at] = perm[i]
+                b_at += 1
+        perm[begin:end] = spare[begin:end]
+        stack[top, 0], stack[top, 1] = begin, begin + n_left
+        stack[top + 1, 0], stack[top + 1, 1] = begin + n_left, end
+        top += 2
+    return centers[:count].copy(), radii[:count].copy()
 
 
 def _subdivide(tris: np.ndarray, max_edge: float) -> np.ndarray:
