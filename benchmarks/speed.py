@@ -8,7 +8,9 @@ nowhere on its path, the same scenes, seeds, states and budgets:
   exact check;
 * engine: samples per second of harmonious under a sample cap (samples / planning time);
 * the command: wall time of ``hsplan --version`` and ``hsplan plan p1_table --first``
-  (median of five, warm caches).
+  (median of five, warm caches);
+* anytime (``--anytime``): harmonious's simplified cost on p1-p6 with 1 s against the
+  baseline's with 10 s, median over seeds (two runs at a time, one core each).
 
 The baseline is a worktree of the release before the speed work::
 
@@ -38,7 +40,7 @@ import numpy as np
 from hsplan.problem import load_problem
 from hsplan.planning import Budget, plan
 
-part, scene, n, seed = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+part, scene, n, seed = sys.argv[1], sys.argv[2], int(float(sys.argv[3])), int(sys.argv[4])
 problem = load_problem(f"{sys.argv[5]}/scenes/{scene}.yaml", seed=seed)
 if part == "collision":
     checker = problem.checker
@@ -63,6 +65,9 @@ if part == "collision":
         out[f"is_free_{name}"] = len(states) / (time.perf_counter() - start)
         wrong += int((single != (truth if name == "random" else True)).sum())
         out[f"wrong_{name}"] = wrong
+elif part == "anytime":  # n is the budget [s]; the simplified cost as `hsplan plan` gives it
+    result = plan(problem, "harmonious", Budget(time=float(n)), seed)
+    out = {"solved": result.status.value == "SUCCESS", "cost": result.final_cost}
 else:
     plan(problem, "harmonious", Budget(max_samples=200), seed)  # kernels loaded
     result = plan(problem, "harmonious", Budget(max_samples=n), seed)
@@ -121,9 +126,18 @@ def main(argv: list[str] | None = None) -> int:
         default=["p1_table", "p6_narrow_passage", "l2_house", "m1_office"],
     )
     parser.add_argument("--skip-command", action="store_true")
+    parser.add_argument("--anytime", action="store_true", help="also the anytime part")
+    parser.add_argument("--anytime-seeds", type=int, default=5)
+    parser.add_argument("--anytime-only", action="store_true", help="the anytime part alone")
     args = parser.parse_args(argv)
     sides = {"this": ROOT, "baseline": args.baseline.resolve()}
     print(f"this {sides['this']}, baseline {sides['baseline']}; one core per run")
+    if args.anytime_only:
+        met = _anytime(sides, args.anytime_seeds)
+        print(
+            f"\nbar: harmonious at 1 s <= the baseline's at 10 s on p1-p6: {'met' if met else 'NOT met'}"
+        )
+        return 0
 
     print("\ncollision [states/s]   (this / baseline)")
     worst = {"are_free_random": float("inf"), "is_free_random": float("inf")}
@@ -169,6 +183,10 @@ def main(argv: list[str] | None = None) -> int:
             ratio = times["this"] / times["baseline"]
             print(f"  {label:24s} {times['this']:6.2f} {times['baseline']:6.2f}  {ratio:5.2f}x")
 
+    anytime_met = None
+    if args.anytime:
+        anytime_met = _anytime(sides, args.anytime_seeds)
+
     print("\nbars")
     verdict = {True: "met", False: "NOT met"}
     print(f"  are_free >= 400,000/s on random states: {verdict[worst['are_free_random'] >= 4e5]}")
@@ -179,7 +197,49 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"  hsplan plan p1_table --first <= 1.0 s: {verdict[walls['plan p1_table --first'] <= 1.0]}"
         )
+    if anytime_met is not None:
+        print(f"  harmonious at 1 s <= the baseline's at 10 s on p1-p6: {verdict[anytime_met]}")
     return 0
+
+
+PROBLEMS = [f"p{i}_{name}" for i, name in enumerate(
+    ["table", "table_obstacles", "shelf", "shelf_obstacles", "bad_posture", "narrow_passage"], 1
+)]  # fmt: skip
+
+
+def _anytime(sides: dict[str, Path], seeds: int) -> bool:
+    """Median simplified cost per problem, this side at 1 s and the baseline at 10 s."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    budgets = {"this": 1.0, "baseline": 10.0}
+    jobs = [(side, scene, seed) for scene in PROBLEMS for seed in range(seeds) for side in sides]
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(
+            pool.map(
+                lambda job: _child(
+                    sides[job[0]], "anytime", job[1], str(budgets[job[0]]), str(job[2])
+                ),
+                jobs,
+            )
+        )
+    print(f"\nanytime: harmonious's simplified cost, median of {seeds} seeds (unsolved: inf)")
+    print("  scene                this @1 s   baseline @10 s   this / baseline")
+    met = True
+    for scene in PROBLEMS:
+        costs = {
+            side: statistics.median(
+                [
+                    float(r["cost"]) if r["solved"] else float("inf")
+                    for (s, sc, _), r in zip(jobs, runs, strict=True)
+                    if s == side and sc == scene
+                ]
+            )
+            for side in sides
+        }
+        met &= costs["this"] <= costs["baseline"]
+        ratio = costs["this"] / costs["baseline"]
+        print(f"  {scene:20s} {costs['this']:9.3f} {costs['baseline']:14.3f} {ratio:14.3f}")
+    return met
 
 
 if __name__ == "__main__":
