@@ -40,7 +40,7 @@ import numpy as np
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import fmt, median, ratio, run_isolated
+from common import exact_free, fmt, median, ratio, run_isolated
 from worlds import surface_points, write_points
 
 ARM = [
@@ -57,43 +57,39 @@ TUCKED = [1.32, 1.40, -0.20, 1.72, 0.0, 1.66, 0.0]
 REACH = [0.0, -0.5, 0.0, 0.8, 0.0, 0.5, 0.0]  # the hand 0.98 m ahead, 0.64 m high
 STRETCHED = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
+#: Half the rooms' width [m]: the walls run from the room's sides to the opening.
+ROOM_HALF_WIDTH = 2.0
+
+
+def walls(length: float, opening: float, height: float) -> list[dict[str, object]]:
+    """Two walls across the room at x = 0, ``length`` deep along x, leaving an ``opening``
+    [m] wide around y = 0."""
+    side = ROOM_HALF_WIDTH - opening / 2
+    middle = (ROOM_HALF_WIDTH + opening / 2) / 2
+    return [
+        {
+            "name": f"wall_{name}",
+            "type": "box",
+            "size": [length, side, height],
+            "position": [0.0, sign * middle, height / 2],
+        }
+        for name, sign in (("south", -1.0), ("north", 1.0))
+    ]
+
+
 SCENES: dict[str, dict[str, object]] = {
     "doorway": {
-        "workspace": {"x": [-3.0, 3.0], "y": [-2.0, 2.0]},
+        "workspace": {"x": [-3.0, 3.0], "y": [-ROOM_HALF_WIDTH, ROOM_HALF_WIDTH]},
         "obstacles": [
-            {
-                "name": "wall_south",
-                "type": "box",
-                "size": [0.1, 1.55, 2.0],
-                "position": [0.0, -1.225, 1.0],
-            },
-            {
-                "name": "wall_north",
-                "type": "box",
-                "size": [0.1, 1.55, 2.0],
-                "position": [0.0, 1.225, 1.0],
-            },
+            *walls(length=0.1, opening=0.9, height=2.0),
             {"name": "shelf", "type": "box", "size": [0.4, 1.0, 0.8], "position": [2.9, 0.8, 0.4]},
         ],
         "start": [-1.5, -0.8, 0.0, *TUCKED],
         "goal": [1.6, 0.8, 0.0, *REACH],
     },
     "corridor": {
-        "workspace": {"x": [-3.4, 3.4], "y": [-2.0, 2.0]},
-        "obstacles": [
-            {
-                "name": "wall_south",
-                "type": "box",
-                "size": [2.0, 1.625, 1.5],
-                "position": [0.0, -1.1875, 0.75],
-            },
-            {
-                "name": "wall_north",
-                "type": "box",
-                "size": [2.0, 1.625, 1.5],
-                "position": [0.0, 1.1875, 0.75],
-            },
-        ],
+        "workspace": {"x": [-3.4, 3.4], "y": [-ROOM_HALF_WIDTH, ROOM_HALF_WIDTH]},
+        "obstacles": walls(length=2.0, opening=0.75, height=1.5),
         "start": [-2.6, 0.0, 0.0, *STRETCHED],
         "goal": [2.6, 0.3, 0.0, *STRETCHED],
     },
@@ -195,9 +191,6 @@ def hsplan_worker(
     from hsplan.planning import Budget, plan
     from hsplan.problem import load_problem
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from common import exact_free
-
     started = time.perf_counter()
     problem = load_problem(Path(folder) / f"{scene}-{world}.yaml", seed=0)
     setup_seconds = time.perf_counter() - started
@@ -236,9 +229,6 @@ def peer_worker(folder: str, scene: str, seed: int, limit: float, torso: float) 
     from fetch_planning.types import PlannerConfig
 
     from hsplan.problem import load_problem
-
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from common import exact_free
 
     spec = SCENES[scene]
     base_config = np.array(HOME_JOINTS, dtype=float)

@@ -31,7 +31,8 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import PROBLEMS, ROOT
 
 #: Run inside a side's process: prints one JSON line of figures.
 CHILD = r"""
@@ -200,11 +201,6 @@ def main(argv: list[str] | None = None) -> int:
     if anytime_met is not None:
         print(f"  harmonious at 1 s <= the baseline's at 10 s on p1-p6: {verdict[anytime_met]}")
     return 0
-
-
-PROBLEMS = [f"p{i}_{name}" for i, name in enumerate(
-    ["table", "table_obstacles", "shelf", "shelf_obstacles", "bad_posture", "narrow_passage"], 1
-)]  # fmt: skip
 
 
 def _anytime(sides: dict[str, Path], seeds: int) -> bool:

@@ -131,7 +131,6 @@ class CollisionChecker:
             + np.arange(n_robot)[:, None] * n_obstacles
             + np.arange(n_obstacles)[None, :]
         )
-        self._checked_pairs = len(varying) + n_robot * n_obstacles
         self.geom_model = gm
         self.geom_data = gm.createData()
         self.data = model.createData()
