@@ -1,6 +1,7 @@
 """Checking a roadmap's edges ahead before it is saved (issue 37, ``--roadmap-check``): every
-edge it marks free is free, every edge it drops collides, one chunk at least, and a
-budget of 0 leaves the roadmap as it was."""
+edge it marks free is free (and every edge it marks confirmed is free at the verification
+resolution), every edge it drops collides at one of them, the shortest-path tree from the
+roots comes first, one chunk at least, and a budget of 0 leaves the roadmap as it was."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from typer.testing import CliRunner
 from hsplan.cli import app
 from hsplan.planning import Budget, plan
 from hsplan.planning.engine.edges import VALID, check_edges
+from hsplan.planning.engine.lazyprm import VERIFY_FACTOR
 from hsplan.planning.registry import make_planner
 from hsplan.planning.roadmaps import check_ahead, keep_file, load_roadmap
 from hsplan.problem import Problem, load_problem
@@ -40,19 +42,33 @@ def test_checked_ahead_edges_are_what_a_check_finds(run: tuple[Problem, Any, Any
     assert ahead.unchecked == 0 and ahead.valid > 0 and ahead.invalid > 0
     assert len(checked.edges) == len(memory.edges) - ahead.invalid
     assert checked.valid.all()
-    # Every edge it kept is free and every edge it dropped collides, by the engine's own check.
-    kept = {tuple(e) for e in checked.edges.tolist()}
-    unchecked = np.flatnonzero(before)
-    verdicts = check_edges(
-        problem.checker.are_free,
-        memory.states[memory.edges[unchecked, 0]],
-        memory.states[memory.edges[unchecked, 1]],
-        planner.params.resolution,
-        problem.weights,
-        problem.wraps,
-    ).verdicts
-    for e, verdict in zip(unchecked.tolist(), verdicts.tolist(), strict=True):
-        assert (tuple(memory.edges[e].tolist()) in kept) == (verdict == VALID)
+
+    # Every edge it kept is free, every edge it confirmed is free at the verification
+    # resolution, and every edge it dropped collides at one of the two, by the engine's check.
+    def verdicts(ids: np.ndarray, resolution: float) -> np.ndarray:
+        return check_edges(
+            problem.checker.are_free,
+            memory.states[memory.edges[ids, 0]],
+            memory.states[memory.edges[ids, 1]],
+            resolution,
+            problem.weights,
+            problem.wraps,
+        ).verdicts
+
+    index = {tuple(e): i for i, e in enumerate(checked.edges.tolist())}
+    at = np.array([index.get(tuple(e), -1) for e in memory.edges.tolist()])
+    dropped = np.flatnonzero(at < 0)
+    newly_fine = np.flatnonzero((at >= 0) & ~np.asarray(memory.fine))
+    newly_fine = newly_fine[checked.fine[at[newly_fine]]]
+    coarse = verdicts(np.flatnonzero(at >= 0), planner.params.resolution)
+    assert (coarse == VALID).all()
+    resolution = planner.params.resolution
+    dropped_coarse = verdicts(dropped, resolution)
+    dropped_fine = verdicts(dropped, resolution / VERIFY_FACTOR)
+    assert ((dropped_coarse != VALID) | (dropped_fine != VALID)).all()
+    assert (verdicts(newly_fine, resolution / VERIFY_FACTOR) == VALID).all()
+    confirmed = int(checked.fine.sum())
+    assert confirmed >= len(memory.states) // 2  # the tree's edges, at least
 
 
 def test_one_chunk_at_least_and_a_zero_budget(run: tuple[Problem, Any, Any]) -> None:
@@ -60,10 +76,19 @@ def test_one_chunk_at_least_and_a_zero_budget(run: tuple[Problem, Any, Any]) -> 
     memory = result._memory
     same, ahead = check_ahead(memory, problem, planner, 0.0, [problem.start])
     assert same is memory and ahead.valid == ahead.invalid == 0
-    # A budget that ends after the first chunk: its edges are the nearest to the start.
+    # A budget that ends after the first chunk: the tree's edges nearest the start, checked
+    # and confirmed, and nothing else.
     partly, ahead = check_ahead(memory, problem, planner, 1e-9, [problem.start])
-    assert ahead.valid + ahead.invalid == 256
-    assert ahead.unchecked == (~partly.valid).sum() == (~memory.valid).sum() - 256
+    kept = {tuple(e): i for i, e in enumerate(partly.edges.tolist())}
+    newly = [
+        e
+        for e in range(len(memory.edges))
+        if tuple(memory.edges[e].tolist()) not in kept
+        or partly.fine[kept[tuple(memory.edges[e].tolist())]] != memory.fine[e]
+    ]
+    assert 0 < len(newly) <= 256
+    assert ahead.valid + ahead.invalid <= 2 * 256
+    assert ahead.unchecked == (~partly.valid).sum()
 
 
 def test_roadmap_check_option(run: tuple[Problem, Any, Any], tmp_path: Path) -> None:

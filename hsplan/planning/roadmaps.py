@@ -201,6 +201,8 @@ CHECK_SHARE = 0.5
 MAX_CHECK_TIME = 30.0
 #: Edges checked together ahead.
 CHECK_CHUNK = 256
+#: Chunks of the shortest-path tree checked before it is grown again without what collided.
+REGROW = 8
 
 
 @dataclass(frozen=True)
@@ -220,16 +222,23 @@ def check_ahead(
     budget: float,
     roots: list[np.ndarray],
 ) -> tuple[RoadmapMemory, CheckedAhead]:
-    """``memory`` with its unchecked edges checked, off the planning clock, for at most
-    ``budget`` [s] (one chunk of :data:`CHECK_CHUNK` edges at least): nearest first to the ``roots`` (the run's start and goal) along the
-    roadmap (Dijkstra over its edges), so that a next query, which starts and searches from
-    there, meets checked edges first. Each edge is checked whole at the engine's edge
-    resolution (its motion, for a differential base); free ones are marked valid, colliding
-    ones dropped."""
+    """``memory`` with edges checked ahead, off the planning clock, for at most ``budget`` [s]
+    (one chunk of :data:`CHECK_CHUNK` edges at least), so that a next query meets checked
+    edges first.
+
+    First the roadmap's shortest-path tree from the ``roots`` (the run's start and goal): its
+    edges, nearest the roots first, are checked at the engine's edge resolution and then at the
+    verification resolution (what the engine confirms a path with); a colliding edge is dropped
+    and the tree is grown again without it. A next query to anywhere the tree reaches then
+    finds a checked and confirmed path back to the roots, which the search (weighing unchecked
+    recalled edges at more than their cost) prefers. When the whole tree is checked, the rest
+    of the unchecked edges follow, nearest the roots first, at the edge resolution. Each edge
+    is checked whole (its motion, for a differential base)."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
-    from hsplan.planning.engine.edges import INVALID, VALID, check_edges
+    from hsplan.planning.engine.edges import VALID, check_edges
+    from hsplan.planning.engine.lazyprm import VERIFY_FACTOR
     from hsplan.robot.metric import distance
 
     started = perf_counter()
@@ -237,42 +246,87 @@ def check_ahead(
     assert isinstance(params, EngineParams)
     states, edges, costs = memory.states, memory.edges, memory.costs
     valid = np.asarray(memory.valid, dtype=bool).copy()
-    unchecked = np.flatnonzero(~valid)
-    if budget <= 0 or not len(unchecked) or not len(states):
-        return memory, CheckedAhead(0, 0, len(unchecked), 0.0)
+    fine = np.asarray(memory.fine, dtype=bool) & valid
+    if budget <= 0 or not len(edges) or bool(fine.all()):
+        return memory, CheckedAhead(0, 0, int((~valid).sum()), 0.0)
     n = len(states)
-    graph = csr_matrix((costs + 1e-12, (edges[:, 0], edges[:, 1])), shape=(n, n))
-    sources = sorted(
-        {int(np.argmin(distance(states, r[None], problem.weights, problem.wraps))) for r in roots}
-    )
-    reach = dijkstra(graph, directed=False, indices=sources, min_only=True)
-    near = np.minimum(reach[edges[unchecked, 0]], reach[edges[unchecked, 1]])
-    order = unchecked[np.argsort(near, kind="stable")]
     keep = np.ones(len(edges), dtype=bool)
     drive = problem.robot.drive
-    found_valid = found_invalid = 0
-    for lo in range(0, len(order), CHECK_CHUNK):
-        if lo and perf_counter() - started >= budget:  # a first chunk whatever the budget
-            break
-        chunk = order[lo : lo + CHECK_CHUNK]
+    found = {"valid": 0, "invalid": 0}
+
+    def check(ids: np.ndarray, resolution: float) -> np.ndarray:
+        """Check edges ``ids``; drop the colliding ones; whether each is free."""
         verdicts = check_edges(
             problem.checker.are_free,
-            states[edges[chunk, 0]],
-            states[edges[chunk, 1]],
-            params.resolution,
+            states[edges[ids, 0]],
+            states[edges[ids, 1]],
+            resolution,
             problem.weights,
             problem.wraps,
             drive=None if drive.straight else drive,
         ).verdicts
-        valid[chunk[verdicts == VALID]] = True
-        keep[chunk[verdicts == INVALID]] = False
-        found_valid += int((verdicts == VALID).sum())
-        found_invalid += int((verdicts == INVALID).sum())
-    checked = RoadmapMemory(
-        states, edges[keep], costs[keep], valid[keep], np.asarray(memory.fine)[keep] & valid[keep]
+        free = verdicts == VALID
+        keep[ids[~free]] = False
+        found["invalid"] += int((~free).sum())
+        return free
+
+    def out_of_time() -> bool:
+        return perf_counter() - started >= budget
+
+    sources = sorted(
+        {int(np.argmin(distance(states, r[None], problem.weights, problem.wraps))) for r in roots}
     )
+    keys = edges[:, 0] * n + edges[:, 1]  # lower first: one key per edge
+    by_key = np.argsort(keys, kind="stable")
+    first = True
+    while first or not out_of_time():
+        live = np.flatnonzero(keep)
+        graph = csr_matrix((costs[live] + 1e-12, (edges[live, 0], edges[live, 1])), shape=(n, n))
+        reach, parent = dijkstra(
+            graph, directed=False, indices=sources, min_only=True, return_predecessors=True
+        )[:2]
+        child = np.flatnonzero(parent >= 0)
+        low, high = np.minimum(parent[child], child), np.maximum(parent[child], child)
+        tree = by_key[np.searchsorted(keys, low * n + high, sorter=by_key)]
+        todo = np.argsort(reach[child][~fine[tree]], kind="stable")
+        todo = tree[~fine[tree]][todo]
+        if not len(todo):
+            break
+        dropped = False
+        for lo in range(0, len(todo), CHECK_CHUNK):
+            if not first and out_of_time():
+                break
+            first = False
+            chunk = todo[lo : lo + CHECK_CHUNK]
+            coarse = chunk[~valid[chunk]]
+            if len(coarse):
+                free = check(coarse, params.resolution)
+                valid[coarse[free]] = True
+                found["valid"] += int(free.sum())
+            chunk = chunk[keep[chunk]]
+            if len(chunk):
+                fine[chunk[check(chunk, params.resolution / VERIFY_FACTOR)]] = True
+            regrow = lo + CHECK_CHUNK >= REGROW * CHECK_CHUNK
+            if regrow and not keep[todo[: lo + CHECK_CHUNK]].all():
+                dropped = True  # the tree changed: grow it again
+                break
+        if not dropped:
+            break
+    # The whole tree is confirmed: the other unchecked edges, nearest the roots first.
+    if not out_of_time():
+        rest = np.flatnonzero(keep & ~valid)
+        near = np.minimum(reach[edges[rest, 0]], reach[edges[rest, 1]])
+        rest = rest[np.argsort(near, kind="stable")]
+        for lo in range(0, len(rest), CHECK_CHUNK):
+            if out_of_time():
+                break
+            chunk = rest[lo : lo + CHECK_CHUNK]
+            free = check(chunk, params.resolution)
+            valid[chunk[free]] = True
+            found["valid"] += int(free.sum())
+    checked = RoadmapMemory(states, edges[keep], costs[keep], valid[keep], fine[keep] & valid[keep])
     left = int((~valid[keep]).sum())
-    return checked, CheckedAhead(found_valid, found_invalid, left, perf_counter() - started)
+    return checked, CheckedAhead(found["valid"], found["invalid"], left, perf_counter() - started)
 
 
 def keep_file(

@@ -40,6 +40,7 @@ class Roadmap:
         self._cost = np.zeros(0)
         self._alive = np.zeros(0, dtype=bool)
         self._checked = np.zeros(0, dtype=bool)  #: known valid
+        self._fine = np.zeros(0, dtype=bool)  #: confirmed at the verification resolution too
         self._edges = 0  #: edges ever added (dead ones included)
         self.edge_count = 0  #: live edges
         self.expansions = 0  #: vertices expanded by shortest_path, over the roadmap's life
@@ -62,6 +63,7 @@ class Roadmap:
             self._cost = _grown(self._cost, capacity)
             self._alive = _grown(self._alive, capacity)
             self._checked = _grown(self._checked, capacity)
+            self._fine = _grown(self._fine, capacity)
         ids = np.arange(self._edges, needed)
         self._cost[ids] = costs
         self._alive[ids] = True  # slots past self._edges were never used: unchecked already
@@ -85,6 +87,18 @@ class Roadmap:
     def mark_valid(self, edge: int) -> None:
         self._checked[edge] = True
 
+    def mark_valid_many(self, edges: np.ndarray) -> None:
+        self._checked[np.asarray(edges, dtype=np.int64)] = True
+
+    def is_fine(self, edge: int) -> bool:
+        return bool(self._fine[edge])
+
+    def mark_fine(self, edge: int) -> None:
+        self._fine[edge] = True
+
+    def mark_fine_many(self, edges: np.ndarray) -> None:
+        self._fine[np.asarray(edges, dtype=np.int64)] = True
+
     def costs(self, edges: np.ndarray) -> np.ndarray:
         """The edges' costs as the search sees them."""
         return self._cost[np.asarray(edges, dtype=np.int64)].copy()
@@ -93,17 +107,30 @@ class Roadmap:
         """New costs of existing edges (a search over the roadmap must be told)."""
         self._cost[np.asarray(edges, dtype=np.int64)] = costs
 
-    def edge_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def edge_table(
+        self,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Every edge ever added: its lower and higher vertex, whether it is alive (removed
-        edges are dead), whether it is known valid, and its cost."""
+        edges are dead), known valid, confirmed at the verification resolution, and its cost."""
         n = self._edges
         return (
             self._to[0 : 2 * n : 2].copy(),
             self._to[1 : 2 * n : 2].copy(),
             self._alive[:n].copy(),
             self._checked[:n].copy(),
+            self._fine[:n] & self._checked[:n],
             self._cost[:n].copy(),
         )
+
+    def incident(self, v: int) -> list[int]:
+        """The live edges of v."""
+        out = []
+        h = int(self._head[v])
+        while h != -1:
+            if self._alive[h // 2]:
+                out.append(h // 2)
+            h = int(self._following[h])
+        return out
 
     def neighbours(self, v: int) -> dict[int, float]:
         """Live neighbours of v and the costs of their edges."""

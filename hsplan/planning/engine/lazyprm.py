@@ -63,6 +63,13 @@ class EdgeFilter(Protocol):
 #: checked (l2_house, coupled, a second target: median first solution 0.35 s at 1.0, 0.19 s
 #: at 1.3 and at 2.0). The true costs return once a path is found, or as each edge is checked.
 RECALL_INFLATION = 1.3
+#: Searches of a recalled roadmap done with a fresh A* before the incremental search starts
+#: (at the first solution, or after these many): few searches are cheaper as A*, many as LPA*.
+RECALL_ASTAR_SEARCHES = 3
+#: Those A* searches weigh the heuristic by this (weighted A*): their path costs at most this
+#: times the shortest under the searched costs, and expands about half the vertices
+#: (l2_house: 14k instead of 24k of 37k). Later searches are LPA*'s, with the plain heuristic.
+RECALL_INFLATION_H = RECALL_INFLATION
 
 #: The edge filter looks at every this-many-th state of the edge check (5 cm of base travel
 #: at the default resolution).
@@ -173,12 +180,20 @@ class LazyPRMStar:
         self.edge_filter = edge_filter
         self.roadmap = Roadmap()
         self.incremental = search == "incremental"
+        #: A recalled roadmap is searched with a fresh A* until the first solution, and the
+        #: incremental search starts then: LPA*'s first search over tens of thousands of
+        #: recalled vertices costs about a neighbour count times an A*'s (each expansion
+        #: updates every neighbour's lookahead over its own neighbours), and the first
+        #: solution restarts it anyway.
+        self._lpa_deferred = self.incremental and memory is not None and len(memory) > 0
+        self._solved = False  #: a first path was found
+        if self._lpa_deferred:
+            self.incremental = False
         self.sets = Components()
         self._states = GrowingArray(len(start))
         self._tags = GrowingArray(1)
         self._h = GrowingArray(1)  #: metric distance of every vertex to its nearest goal
         self.goal_ids: list[int] = []
-        self._fine: set[int] = set()  #: edges confirmed at the finer verification resolution
         self.counters = Counters()
         #: A roadmap of an earlier run in this world, added after the start (on the clock);
         #: ``memory_tags`` gives its vertices' region tags (default: the start's tag).
@@ -187,8 +202,11 @@ class LazyPRMStar:
         #: The start's vertex: after the recalled roadmap's, which keep their rows.
         self.start_id = len(memory) if memory is not None else 0
         self.lpa = IncrementalSearch(self.roadmap, self.start_id)
-        #: Recalled unchecked edges searched at RECALL_INFLATION times their cost: id -> cost
-        self._inflated: dict[int, float] = {}
+        #: Recalled unchecked edges are searched at RECALL_INFLATION times their cost until
+        #: checked or the first solution: which of the recalled edges (ids 0 .. m - 1) still
+        #: are, and their true costs.
+        self._inflated = np.zeros(0, dtype=bool)
+        self._true_costs = np.zeros(0)
 
     @property
     def states(self) -> np.ndarray:
@@ -309,15 +327,11 @@ class LazyPRMStar:
         self.sets.add(n)
         low, high = memory.edges[:, 0].astype(np.int64), memory.edges[:, 1].astype(np.int64)
         costs = np.asarray(memory.costs, dtype=float)
-        unchecked = ~np.asarray(memory.valid, dtype=bool)
-        searched = np.where(unchecked, costs * RECALL_INFLATION, costs)
-        edge_ids = self.roadmap.connect(high, low, searched)
-        self._inflated = dict(
-            zip(edge_ids[unchecked].tolist(), costs[unchecked].tolist(), strict=True)
-        )
-        for e in edge_ids[np.asarray(memory.valid, dtype=bool)].tolist():
-            self.roadmap.mark_valid(e)
-        self._fine.update(edge_ids[np.asarray(memory.fine, dtype=bool)].tolist())
+        valid = np.asarray(memory.valid, dtype=bool)
+        edge_ids = self.roadmap.connect(high, low, np.where(valid, costs, costs * RECALL_INFLATION))
+        self._inflated, self._true_costs = ~valid, costs
+        self.roadmap.mark_valid_many(edge_ids[valid])
+        self.roadmap.mark_fine_many(edge_ids[np.asarray(memory.fine, dtype=bool) & valid])
         self.sets.union_edges(high, low)
         if self.incremental:
             self.lpa.add_vertices(h)
@@ -328,9 +342,8 @@ class LazyPRMStar:
 
     def memory_of(self) -> RoadmapMemory:
         """This run's roadmap as a :class:`RoadmapMemory`."""
-        lower, higher, alive, checked, costs = self.roadmap.edge_table()
-        fine = np.zeros(len(alive), dtype=bool)
-        fine[list(self._fine)] = True
+        self._deflate_all()
+        lower, higher, alive, checked, fine, costs = self.roadmap.edge_table()
         return RoadmapMemory(
             self.states.copy(),
             np.column_stack([lower, higher]).astype(np.int64)[alive],
@@ -341,19 +354,39 @@ class LazyPRMStar:
 
     def _deflate(self, edge_ids: list[int], *, tell_search: bool = True) -> None:
         """Give recalled edges back their true cost (checked, or a path found)."""
-        known = [e for e in edge_ids if e in self._inflated]
-        if not known:
+        ids = np.asarray(edge_ids, dtype=np.int64)
+        ids = ids[ids < len(self._inflated)]
+        known = ids[self._inflated[ids]]
+        if not len(known):
             return
-        costs = np.array([self._inflated.pop(e) for e in known])
-        self.roadmap.set_costs(np.asarray(known), costs)
+        self._inflated[known] = False
+        self.roadmap.set_costs(known, self._true_costs[known])
         if self.incremental and tell_search:  # a cost that fell: as an edge added
-            self.lpa.edges_added(np.asarray(known, dtype=np.int64))
+            self.lpa.edges_added(known)
+
+    def _deflate_all(self) -> None:
+        """Every recalled edge at its true cost (the search is not told: restart it)."""
+        if self._inflated.any():
+            known = np.flatnonzero(self._inflated)
+            self._inflated[known] = False
+            self.roadmap.set_costs(known, self._true_costs[known])
+
+    def _start_incremental(self) -> None:
+        """Start the deferred incremental search over the roadmap as it is now."""
+        self._lpa_deferred = False
+        self.incremental = True
+        self.lpa.add_vertices(self._h.view()[:, 0])
+        if self.goal_ids:
+            self.lpa.set_goals(np.array(self.goal_ids), self._h.view()[:, 0])
 
     # --- edges and search -------------------------------------------------------------------
 
-    def _check_edges(self, edge_ids: list[int], resolution: float) -> np.ndarray:
+    def _check_edges(
+        self, edge_ids: list[int], resolution: float, *, abort: bool = True
+    ) -> np.ndarray:
         """Verdicts (VALID / INVALID / UNKNOWN) of roadmap edges checked together at
-        ``resolution``, stopping at the first level that finds one invalid."""
+        ``resolution``, stopping at the first level that finds one invalid (``abort``; else
+        each edge decided)."""
         self.counters.edge_checks += len(edge_ids)
         ends = np.array([self.roadmap.endpoints(e) for e in edge_ids], dtype=np.int64)
         before = self.checker.stats.time
@@ -364,7 +397,7 @@ class LazyPRMStar:
             resolution,
             self.weights,
             self.wraps,
-            abort=True,
+            abort=abort,
             drive=self.drive,
         )
         self.counters.time_collision += self.checker.stats.time - before
@@ -373,6 +406,29 @@ class LazyPRMStar:
         self.counters.edge_states_saved += check.states_saved
         return check.verdicts
 
+    def _settle_goal(self, edge: int) -> None:
+        """After ``edge`` was found colliding, on a recalled roadmap before the first path: if
+        it ends at a goal, check all of that goal's unchecked edges together. A goal
+        configuration (the arm in the target's furniture) among recalled vertices planned for
+        another target loses most of its edges to collisions, and the search would otherwise
+        find them colliding one per search: 47 searches before the first path on l2_house
+        (harmonious), 2 with this. Runs without a recalled roadmap search as before."""
+        if not self.counters.recalled or self._solved:
+            return
+        for v in self.roadmap.endpoints(edge):
+            if v not in self.goal_ids:
+                continue
+            todo = [e for e in self.roadmap.incident(v) if not self.roadmap.is_checked(e)]
+            if len(todo) < 2:
+                continue
+            verdicts = self._check_edges(todo, self.resolution, abort=False)
+            for e, verdict in zip(todo, verdicts.tolist(), strict=True):
+                if verdict == edges.VALID:
+                    self.roadmap.mark_valid(e)
+                    self._deflate([e])
+                else:
+                    self._remove(e)
+
     def _remove(self, edge: int) -> None:
         self.roadmap.remove_edge(edge)
         if self.incremental:
@@ -380,7 +436,7 @@ class LazyPRMStar:
         self.counters.invalid_edges += 1
 
     def _expansions(self) -> int:
-        return self.lpa.expansions if self.incremental else self.roadmap.expansions
+        return self.lpa.expansions + self.roadmap.expansions  # the one in use, or both in turn
 
     def _shortest(self, best: float) -> tuple[list[int], list[int], float] | None:
         start = perf_counter()
@@ -390,10 +446,15 @@ class LazyPRMStar:
             goals = np.zeros(len(self.states), dtype=bool)
             goals[self.goal_ids] = True
             found = self.roadmap.shortest_path(
-                self.start_id, goals, self._h.view()[:, 0].copy(), best
+                self.start_id,
+                goals,
+                self._h.view()[:, 0] * (RECALL_INFLATION_H if self._lpa_deferred else 1.0),
+                best,
             )
         self.counters.time_search += perf_counter() - start
         self.counters.searches += 1
+        if self._lpa_deferred and self.counters.searches >= RECALL_ASTAR_SEARCHES:
+            self._start_incremental()
         return found
 
     def _search(self, best: float, deadline: float) -> tuple[list[int], float] | None:
@@ -417,23 +478,47 @@ class LazyPRMStar:
                         self._deflate([e])
                     elif verdict == edges.INVALID:
                         self._remove(e)
+                        self._settle_goal(e)
                 if (verdicts != edges.VALID).any():
                     continue
             # Accept only what a four times finer check confirms.
-            unconfirmed = [e for e in path_edges if e not in self._fine]
+            unconfirmed = [e for e in path_edges if not roadmap.is_fine(e)]
             if unconfirmed:
                 fine = self._check_edges(unconfirmed, self.resolution / VERIFY_FACTOR)
                 for e, verdict in zip(unconfirmed, fine.tolist(), strict=True):
                     if verdict == edges.VALID:
-                        self._fine.add(e)
+                        roadmap.mark_fine(e)
                     elif verdict == edges.INVALID:
                         self._remove(e)
                 if (fine != edges.VALID).any():
                     continue
-            if self._inflated:  # what the path costs, not what the search weighed
+            if self._inflated.any():  # what the path costs, not what the search weighed
                 cost = float(self.roadmap.costs(np.asarray(path_edges)).sum())
             return path, cost
         return None
+
+    def _grow(self, rng: np.random.Generator, n: int) -> None:
+        """One batch of ``n`` draws: samples (onto the path constraint, if any) and goals, the
+        free samples added with their edges."""
+        start = perf_counter()
+        rho_goal = self.goal_source.probability  # 0 once the source has all its goals
+        goal_slots = int((rng.random(n) < rho_goal).sum()) if rho_goal > 0 else 0
+        if not self.goal_ids and rho_goal > 0:
+            goal_slots = max(goal_slots, 1)
+        qs, tags = self.sampler.sample(rng, n - goal_slots)
+        if self.project is not None:  # onto the path constraint (base cell kept)
+            qs = self.project(qs)
+        self.counters.time_sampling += perf_counter() - start
+        self.counters.samples += n
+        for _ in range(goal_slots):
+            start = perf_counter()
+            drawn = self.goal_source.draw(rng)
+            self.counters.time_goals += perf_counter() - start
+            if drawn is not None:
+                self._add_goal(drawn)
+        free = self._check_states(qs)
+        if free.any():
+            self._add_vertices(qs[free], tags[free])
 
     # --- the loop -----------------------------------------------------------------------
 
@@ -476,6 +561,7 @@ class LazyPRMStar:
                 searched_at = 0
                 sampled_at = 0
                 search_work = 0
+                recalled = bool(self.goal_ids) and self.counters.recalled > 0
                 while True:
                     if stop:
                         stopped_by = "interrupt"
@@ -496,25 +582,12 @@ class LazyPRMStar:
                     n = int(min(self.batch, cap - self.counters.samples))
                     if best_path is None and first_by is not None:
                         n = int(min(n, first_by[1] - self.counters.samples))
-                    start = perf_counter()
-                    rho_goal = self.goal_source.probability  # 0 once the source has all its goals
-                    goal_slots = int((rng.random(n) < rho_goal).sum()) if rho_goal > 0 else 0
-                    if not self.goal_ids and rho_goal > 0:
-                        goal_slots = max(goal_slots, 1)
-                    qs, tags = self.sampler.sample(rng, n - goal_slots)
-                    if self.project is not None:  # onto the path constraint (base cell kept)
-                        qs = self.project(qs)
-                    self.counters.time_sampling += perf_counter() - start
-                    self.counters.samples += n
-                    for _ in range(goal_slots):
-                        start = perf_counter()
-                        drawn = self.goal_source.draw(rng)
-                        self.counters.time_goals += perf_counter() - start
-                        if drawn is not None:
-                            self._add_goal(drawn)
-                    free = self._check_states(qs)
-                    if free.any():
-                        self._add_vertices(qs[free], tags[free])
+                    if recalled:
+                        # A recalled roadmap may hold a path already: search it before the
+                        # first batch (the same rng draws follow, one batch later).
+                        recalled = False
+                    else:
+                        self._grow(rng, n)
                     # Search when the roadmap has grown by a share of its size since the last
                     # search (every batch while there is no solution): a count, so runs repeat.
                     due = best_path is None or (
@@ -530,17 +603,21 @@ class LazyPRMStar:
                         search_work = self._expansions() - before
                         if found is not None and found[1] < best_cost:
                             best_path, best_cost = found
-                            if self._inflated:  # the search weighs true costs from now on
-                                self._deflate(list(self._inflated), tell_search=False)
-                                if self.incremental:  # a fresh search over them
+                            now = perf_counter() - t0
+                            if initial_time is None:
+                                initial_time = now
+                                self._solved = True
+                            if self._inflated.any() or self._lpa_deferred:
+                                # True costs from now on, and the incremental search over them.
+                                self._deflate_all()
+                                if self._lpa_deferred:
+                                    self._start_incremental()
+                                elif self.incremental:
                                     self.lpa.set_goals(
                                         np.array(self.goal_ids), self._h.view()[:, 0]
                                     )
                             if self.informed is not None:
                                 self.informed.update(best_cost, self.states[self.goal_ids])
-                            now = perf_counter() - t0
-                            if initial_time is None:
-                                initial_time = now
                             trace.append(
                                 CostPoint(time=now, cost=best_cost, samples=self.counters.samples)
                             )
