@@ -27,6 +27,7 @@ from hsplan.bench.bench import BenchRun, run_bench, spec_from_options
 from hsplan.bench.spec import BenchSpec
 from hsplan.config.data import resolve_scene
 from hsplan.errors import ConfigError
+from hsplan.limits import DEFAULT_ROADMAP_MAX_MB
 from hsplan.planning import plan as run_plan
 from hsplan.planning.base import Planner, PlannerParams
 from hsplan.planning.registry import DEFAULT_PLANNER, registered
@@ -63,6 +64,7 @@ def plan(
     observer: Observer | None = None,
     roadmap: str | Path | None = None,
     roadmap_check: float | None = None,
+    roadmap_max_mb: float = DEFAULT_ROADMAP_MAX_MB,
 ) -> PlanResult:
     """Plan a problem (or a scene name or file, loaded with ``seed``) as ``hsplan plan`` does.
 
@@ -85,6 +87,8 @@ def plan(
             this run's roadmap (planners on the LazyPRM* engine).
         roadmap_check: seconds spent checking the roadmap's edges before it is written
             (``--roadmap-check``; None: half the run's planning time, at most 30 s; 0: none).
+        roadmap_max_mb: the largest roadmap file written [MiB] (``--roadmap-max-mb``); a
+            larger roadmap is not saved, and ``result.roadmap.not_saved`` says so.
 
     Returns:
         The typed result: ``status``, ``path`` (``waypoints`` as an array), ``final_cost``,
@@ -104,12 +108,20 @@ def plan(
         result = run_plan(problem, planner, budget, seed, params, observer, options)
     else:
         from hsplan.planning import planner_instance
-        from hsplan.planning.roadmaps import keep_file, recall_file
+        from hsplan.planning.roadmaps import plan_with_file
 
         instance = planner_instance(planner, params)
-        memory = recall_file(Path(roadmap), problem, instance)
-        result = run_plan(problem, instance, budget, seed, None, observer, options, memory)
-        keep_file(Path(roadmap), result, problem, instance, roadmap_check)
+        planned = problem
+        result = plan_with_file(
+            Path(roadmap),
+            planned,
+            instance,
+            lambda memory: run_plan(
+                planned, instance, budget, seed, None, observer, options, memory
+            ),
+            roadmap_check,
+            int(roadmap_max_mb * 2**20),
+        )
     if trajectory and result.status is PlanStatus.SUCCESS:
         from hsplan.trajectory.timed import add_trajectory
 

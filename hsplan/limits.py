@@ -36,6 +36,9 @@ MAX_TASK_STEPS = 32
 #: A roadmap file (--roadmap): its size and vertices.
 MAX_ROADMAP_BYTES = 2 * 2**30
 MAX_ROADMAP_VERTICES = 5_000_000
+#: The largest roadmap file a run writes unless told otherwise (--roadmap-max-mb) [MiB]: a
+#: 10 s run in l2_house is about 27 MiB, written in about 0.1 s.
+DEFAULT_ROADMAP_MAX_MB = 512.0
 #: Most cells of any grid built over the workspace (regions, floor, GVG).
 MAX_GRID_CELLS = 50_000_000
 

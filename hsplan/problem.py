@@ -64,6 +64,9 @@ class Problem:
     #: the poses the goal accepts (goal_pose is its first); one pose for an exact target
     target: TargetRegion
     step: str = "goal"  #: the task step planned (a one-target scene: "goal")
+    #: how many of ``checker.shapes`` each of ``scene.obstacles`` is, in order (empty: not
+    #: known, a problem built by hand)
+    obstacle_shapes: tuple[int, ...] = ()
 
     @property
     def name(self) -> str:
@@ -196,7 +199,8 @@ def build_problem(
     if robot is None:
         config, config_path = load_robot_config(scene.robot, relative_to=scene_dir, source=path)
         robot = RobotModel(config, config_path)
-    shapes = [s for o in scene.obstacles for s in build_shapes(o, scene_dir, path)]
+    built = [build_shapes(o, scene_dir, path) for o in scene.obstacles]
+    shapes = [s for each in built for s in each]
     checker = CollisionChecker(robot, shapes)
     lower = np.concatenate([[scene.workspace.x[0], scene.workspace.y[0], -np.pi], robot.arm_lower])
     upper = np.concatenate([[scene.workspace.x[1], scene.workspace.y[1], np.pi], robot.arm_upper])
@@ -227,6 +231,7 @@ def build_problem(
         predefined,
         GoalResolution("explicit", 0, 0, 0.0, 0.0, 0.0),
         TargetRegion.exact(np.eye(4)),
+        obstacle_shapes=tuple(len(each) for each in built),
     )
     first = scene.steps[0]
     return problem.for_step(first, start, seed=seed, cache_dir=cache_dir, progress=progress)

@@ -540,13 +540,27 @@ ODD_ARRAYS = st.sampled_from(
         np.array([[5, 1]], dtype=np.int64),
         np.array([[-1, 2]], dtype=np.int64),
         np.array([[0, 10**9]], dtype=np.int64),
+        np.array([[5, 1]], dtype=np.int32),
+        np.array([[-1, 2]], dtype=np.int32),
+        np.array([[0, 2**31 - 1]], dtype=np.int32),
         np.full((2, 10), np.nan),
         np.ones((2, 9)),
         np.array([True, False]),
         np.array([-1.0]),
         np.array("not json"),
-        np.array(json.dumps({"format": "hsplan-roadmap", "version": 2})),
+        np.array(json.dumps({"format": "hsplan-roadmap", "version": 3})),
         np.array(json.dumps({"format": "hsplan-roadmap", "version": 1, "guard": {}})),
+        np.array(json.dumps({"format": "hsplan-roadmap", "version": 2, "guard": {}})),
+        np.array(
+            json.dumps(
+                {
+                    "format": "hsplan-roadmap",
+                    "version": 2,
+                    "joint_names": ["a"],
+                    "guard": {"world": {"obstacles": {"x": 1}}},
+                }
+            )
+        ),
     ]
 )
 
@@ -575,6 +589,63 @@ def test_damaged_roadmap_files(data: st.DataObject, workdir: Path, roadmap_file:
     TRIED["roadmap files"] += 1
     args = ["plan", "p1_table", "--max-samples", "30", "--quiet", "--no-trajectory", "--raw"]
     result = runner.invoke(app, [*args, "--roadmap", str(path), "--out", str(workdir / "rm.json")])
+    _check(result, str(path))
+
+
+#: Changes to a roadmap file's guard: (path of keys into the header, new value); a value
+#: of None deletes the key.
+GUARD_EDITS = st.sampled_from(
+    [
+        (("guard",), None),
+        (("guard", "world"), None),
+        (("guard", "world"), []),
+        (("guard", "world", "workspace"), "0" * 64),
+        (("guard", "world", "obstacles"), None),
+        (("guard", "world", "obstacles"), {}),
+        (("guard", "world", "obstacles"), ["table_top"]),
+        (("guard", "world", "obstacles", "table_top"), None),
+        (("guard", "world", "obstacles", "table_top"), "x"),
+        (("guard", "world", "obstacles", "table_top", "digest"), "0" * 64),
+        (("guard", "world", "obstacles", "table_top", "digest"), 7),
+        (("guard", "world", "obstacles", "parcel"), {"digest": "1" * 64}),
+        (("guard", "robot"), "0" * 64),
+        (("guard", "engine"), None),
+        (("joint_names",), None),
+        (("joint_names",), ["a", "b"]),
+        (("joint_names",), "x"),
+        (("version",), 2.5),
+    ]
+)
+
+
+@settings(max_examples=ROADMAP_FILES)
+@given(edits=st.lists(GUARD_EDITS, min_size=1, max_size=3))
+def test_mutated_roadmap_guards(
+    edits: list[tuple[tuple[str, ...], Any]], workdir: Path, roadmap_file: Path
+) -> None:
+    """``plan --roadmap`` with a roadmap file whose guard (per-obstacle digests, workspace,
+    robot, engine, joints) was edited: planned from (an obstacle's digest differs: the
+    roadmap is refreshed near it), or refused naming the file."""
+    with np.load(roadmap_file) as archive:
+        arrays = {k: archive[k] for k in archive.files}
+    header = json.loads(str(arrays["header"]))
+    for keys, value in edits:
+        node = header
+        for key in keys[:-1]:
+            node = node.get(key) if isinstance(node, dict) else None
+        if not isinstance(node, dict):
+            continue
+        if value is None:
+            node.pop(keys[-1], None)
+        else:
+            node[keys[-1]] = value
+    arrays["header"] = np.array(json.dumps(header))
+    path = workdir / "guarded.npz"
+    with path.open("wb") as out:
+        np.savez(out, **arrays)
+    TRIED["roadmap guards"] += 1
+    args = ["plan", "p1_table", "--max-samples", "30", "--quiet", "--no-trajectory", "--raw"]
+    result = runner.invoke(app, [*args, "--roadmap", str(path), "--out", str(workdir / "rg.json")])
     _check(result, str(path))
 
 

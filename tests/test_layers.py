@@ -48,6 +48,7 @@ PLANNING = {
     "simplify": 1,
     "base": 1,
     "carry": 1,
+    "changes": 1,
     "planners": 2,
     "run": 2,
     "tasks": 2,

@@ -94,8 +94,14 @@ def test_one_chunk_at_least_and_a_zero_budget(run: tuple[Problem, Any, Any]) -> 
 def test_roadmap_check_option(run: tuple[Problem, Any, Any], tmp_path: Path) -> None:
     problem, planner, result = run
     file = tmp_path / "p3.npz"
-    ahead = keep_file(file, result, problem, planner, 1e9)
-    assert ahead is not None and ahead.unchecked == 0
-    assert load_roadmap(file, problem, planner).valid.all()
+    kept = keep_file(file, result, problem, planner, 1e9)
+    assert isinstance(kept, tuple)
+    ahead, saved = kept
+    assert ahead.unchecked == 0 and saved.bytes == file.stat().st_size
+    assert load_roadmap(file, problem, planner).memory.valid.all()
+    # Over the size cap: not written, and said why.
+    said = keep_file(tmp_path / "big.npz", result, problem, planner, 0, max_bytes=1000)
+    assert isinstance(said, str) and "--roadmap-max-mb" in said
+    assert not (tmp_path / "big.npz").exists()
     shown = runner.invoke(app, ["plan", "p3_shelf", "--roadmap-check", "1", "--max-samples", "10"])
     assert shown.exit_code == 2 and "--roadmap-check" in shown.stderr

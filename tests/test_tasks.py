@@ -264,16 +264,18 @@ def test_roadmap_files_round_trip_and_guard_their_world(
     p1_run: tuple[Problem, Any, Any], tmp_path: Path
 ) -> None:
     problem, planner, result = p1_run
-    file = save_roadmap(tmp_path / "p1.npz", result._memory, problem, planner)
-    back = load_roadmap(file, problem, planner)
+    file = save_roadmap(tmp_path / "p1.npz", result._memory, problem, planner).path
+    loaded = load_roadmap(file, problem, planner)
+    back = loaded.memory
     for name in ("states", "edges", "costs", "valid", "fine"):
         np.testing.assert_array_equal(getattr(back, name), getattr(result._memory, name))
+    assert loaded.refreshed.change.none and loaded.refreshed.rechecked_vertices == 0
     # the same world with another target: used
     other = load_problem(_write(tmp_path, "p1_other", goal=PLACE))
-    assert len(load_roadmap(file, other, planner)) == len(back)
-    # another world, robot settings or engine settings: refused, saying which
+    assert len(load_roadmap(file, other, planner).memory) == len(back)
+    # a mostly different world, robot settings or engine settings: refused, saying which
     p3 = load_problem(SCENES / "p3_shelf.yaml")
-    with pytest.raises(ConfigError, match="another environment: the workspace or obstacles"):
+    with pytest.raises(ConfigError, match=r"another environment: .* obstacles differ"):
         load_roadmap(file, p3, planner)
     with pytest.raises(ConfigError, match="the engine parameters"):
         load_roadmap(file, problem, make_planner("coupled", {"resolution": 0.02}))

@@ -1,6 +1,17 @@
 """The ``hsplan`` command line: one module per command group, all on one typer app."""
 
-from hsplan.cli import bench, catalog, export, plan, regions, replay, robots, schema, validate
+from hsplan.cli import (
+    bench,
+    catalog,
+    export,
+    plan,
+    regions,
+    replay,
+    roadmap,
+    robots,
+    schema,
+    validate,
+)
 from hsplan.cli.base import app
 from hsplan.cli.main import main
 
@@ -13,6 +24,7 @@ __all__ = [
     "plan",
     "regions",
     "replay",
+    "roadmap",
     "robots",
     "schema",
     "validate",

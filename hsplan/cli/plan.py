@@ -30,7 +30,14 @@ from hsplan.errors import (
     StartInCollisionError,
 )
 from hsplan.io import check_distinct, check_output, write_atomic
-from hsplan.limits import MAX_RATE, MAX_SAMPLES, MAX_SEED, MAX_TIME
+from hsplan.limits import (
+    DEFAULT_ROADMAP_MAX_MB,
+    MAX_RATE,
+    MAX_ROADMAP_BYTES,
+    MAX_SAMPLES,
+    MAX_SEED,
+    MAX_TIME,
+)
 from hsplan.trajectory import DEFAULT_RATE
 
 
@@ -104,6 +111,17 @@ def plan(
             show_default=False,
         ),
     ] = None,
+    roadmap_max_mb: Annotated[
+        float,
+        typer.Option(
+            "--roadmap-max-mb",
+            min=1.0,
+            max=MAX_ROADMAP_BYTES / 2**20,
+            metavar="MIB",
+            help="With --roadmap: the largest roadmap file written; a larger roadmap is not "
+            "saved (said on stderr).",
+        ),
+    ] = DEFAULT_ROADMAP_MAX_MB,
     simplify_time: Annotated[
         float,
         typer.Option(
@@ -152,7 +170,7 @@ def plan(
     from hsplan.planning import Budget, PlanResult, PlanStatus, SimplifyOptions
     from hsplan.planning import plan as run_plan
     from hsplan.planning.registry import make_planner, parse_overrides, resolve_params
-    from hsplan.planning.roadmaps import keep_file, recall_file
+    from hsplan.planning.roadmaps import plan_with_file
     from hsplan.problem import load_problem
 
     with user_errors():
@@ -170,6 +188,8 @@ def plan(
             check_output(out, "--out")
         if roadmap_check is not None and roadmap is None:
             raise HsplanError("option '--roadmap-check': checks the roadmap --roadmap saves")
+        if roadmap_max_mb != DEFAULT_ROADMAP_MAX_MB and roadmap is None:
+            raise HsplanError("option '--roadmap-max-mb': caps the roadmap --roadmap saves")
         if roadmap is not None:
             check_output(roadmap, "--roadmap")
         if plot is not None:
@@ -224,11 +244,20 @@ def plan(
                 title, budget.time, budget.max_samples, enabled=not (quiet or as_json)
             )
             instance = make_planner(planner, overrides)
-            memory = recall_file(roadmap, problem, instance) if roadmap is not None else None
             with live as observer:
-                result = run_plan(problem, instance, budget, seed, None, observer, simplify, memory)
-            if roadmap is not None:
-                keep_file(roadmap, result, problem, instance, roadmap_check)
+                if roadmap is None:
+                    result = run_plan(problem, instance, budget, seed, None, observer, simplify)
+                else:
+                    result = plan_with_file(
+                        roadmap,
+                        problem,
+                        instance,
+                        lambda memory: run_plan(
+                            problem, instance, budget, seed, None, observer, simplify, memory
+                        ),
+                        roadmap_check,
+                        int(roadmap_max_mb * 2**20),
+                    )
             if not no_trajectory and result.status is PlanStatus.SUCCESS:
                 from hsplan.trajectory.timed import add_trajectory
 
@@ -325,6 +354,8 @@ def _print_plan(result: Any, target: Path, plot: Path | None, html: Path | None)
             f"{step.time:.2f} s{share}{recalled}",
             markup=False,
         )
+    if result.roadmap is not None:
+        _print_roadmap(out, result.roadmap)
     for stage in result.stages or []:
         found = (
             f"first path {stage.initial_solution_time:.2f} s, cost {stage.cost:.3f}"
@@ -402,3 +433,38 @@ def planners(
         for key, spec in row["parameters"].items():
             table.add_row("", key, str(spec["value"]), spec["description"])
     console().print(table)
+
+
+def _print_roadmap(out: Any, report: Any) -> None:
+    """What the run did with its roadmap file: recalled, refreshed, checked ahead, saved."""
+    if report.recalled:
+        changed = ", ".join(
+            f"{what} {', '.join(names)}"
+            for what, names in (
+                ("added", report.added),
+                ("moved", report.moved),
+                ("removed", report.removed),
+            )
+            if names
+        )
+        line = (
+            f"  roadmap {report.file}: {report.vertices} vertices, {report.edges} edges "
+            f"recalled in {report.read_time:.2f} s"
+        )
+        if changed:
+            line += (
+                f"; the world changed ({changed}): {report.rechecked_vertices} vertices "
+                f"checked again, {report.dropped_vertices} dropped with {report.dropped_edges} "
+                f"edges, {report.unchecked_again} edges unchecked again, "
+                f"{report.kept_checked} kept as checked"
+            )
+        out.print(line, markup=False)
+    if report.not_saved:
+        error_console().print(f"warning: {report.not_saved}", markup=False)
+    elif report.saved_bytes:
+        out.print(
+            f"  roadmap saved: {report.saved_vertices} vertices, {report.saved_edges} edges, "
+            f"{report.saved_bytes / 2**20:.1f} MiB in {report.save_time:.2f} s, after checking "
+            f"{report.ahead_valid + report.ahead_dropped} edges ahead in {report.ahead_time:.2f} s",
+            markup=False,
+        )

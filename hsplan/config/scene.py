@@ -493,14 +493,26 @@ class Scene(Frozen):
     def _files(self, path: Path | None) -> list[Path]:
         """The files the obstacles name (meshes, maps and their images, point clouds, MoveIt
         scenes)."""
+        return [f for o in self.obstacles for f in self.obstacle_files(o, path)]
+
+    @staticmethod
+    def obstacle_files(obstacle: Obstacle, path: Path | None) -> list[Path]:
+        """The files one obstacle names (its mesh, map and image, cloud or MoveIt scene)."""
         scene_dir = path.parent if path is not None else None
-        files: list[Path] = []
-        for o in self.obstacles:
-            if isinstance(o, (MeshObstacle, PointCloudObstacle, MoveItSceneObstacle)):
-                files.append(o.resolve(scene_dir))
-            elif isinstance(o, OccupancyMapObstacle):
-                files += o.files(scene_dir)
-        return files
+        if isinstance(obstacle, (MeshObstacle, PointCloudObstacle, MoveItSceneObstacle)):
+            return [obstacle.resolve(scene_dir)]
+        if isinstance(obstacle, OccupancyMapObstacle):
+            return list(obstacle.files(scene_dir))
+        return []
+
+    def obstacle_digest(self, obstacle: Obstacle, path: Path | None) -> str:
+        """sha256 of one obstacle and the files it names (what the per-obstacle guard of a
+        saved roadmap holds: :mod:`hsplan.planning.changes`)."""
+        return content_digest(obstacle, self.obstacle_files(obstacle, path))
+
+    def workspace_digest(self) -> str:
+        """sha256 of the workspace alone."""
+        return content_digest(self.workspace)
 
     def digest_exclude(self) -> dict[str, Any] | None:
         """What a content digest leaves out: the goal-region and task fields at their defaults,

@@ -214,6 +214,36 @@ class RegionStats(Record):
     vertices_base: int  #: roadmap vertices tagged R_b
 
 
+class RoadmapReport(Record):
+    """What a run did with its roadmap file (``--roadmap``, :mod:`hsplan.planning.roadmaps`):
+    what it recalled, what the world's changes did to it (:mod:`hsplan.planning.changes`),
+    what was checked ahead and what was saved."""
+
+    file: str
+    recalled: bool  #: a file was read (False: none yet; this run wrote the first)
+    read_bytes: int = 0
+    read_time: float = 0.0  #: [s] reading, checking the guard and refreshing, before planning
+    #: obstacles added, moved (or changed) and removed since the roadmap's world
+    added: list[str] = Field(default_factory=list)
+    moved: list[str] = Field(default_factory=list)
+    removed: list[str] = Field(default_factory=list)
+    vertices: int = 0  #: in the file
+    edges: int = 0  #: in the file
+    rechecked_vertices: int = 0  #: near an added or moved obstacle, checked again
+    dropped_vertices: int = 0  #: of those, colliding now: dropped with their edges
+    dropped_edges: int = 0
+    unchecked_again: int = 0  #: checked edges near an added or moved obstacle
+    kept_checked: int = 0  #: checked edges recalled as checked
+    ahead_valid: int = 0  #: edges checked ahead before the save and found free
+    ahead_dropped: int = 0  #: edges checked ahead and found colliding (not saved)
+    ahead_time: float = 0.0  #: [s] checking ahead, off the planning clock
+    saved_bytes: int = 0
+    saved_vertices: int = 0
+    saved_edges: int = 0
+    save_time: float = 0.0  #: [s] writing the file
+    not_saved: str = ""  #: why the roadmap was not written (over the size cap), if it was not
+
+
 #: Why planning stopped: the time limit, the sample cap, the first solution (``first``), a
 #: path within the ``cost`` target, or an interruption (Ctrl-C).
 StopReason = Literal["time", "samples", "first", "cost", "interrupt"]
@@ -307,6 +337,7 @@ class PlanResult(Record):
     stages: list[StageReport] | None = None  #: staged planners (decoupled) only
     #: a task's steps, in order (None: a one-target scene); ``path`` runs through them all
     steps: list[StepResult] | None = None
+    roadmap: RoadmapReport | None = None  #: ``--roadmap`` runs only
     #: What was planned, to rebuild it later (``hsplan replay``): the scene and robot config
     #: files (absolute) and sha256 digests of their validated content
     #: (:meth:`hsplan.config.scene.Scene.digest`: with its mesh files;

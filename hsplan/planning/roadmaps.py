@@ -1,23 +1,30 @@
 """Roadmap files: a LazyPRM* roadmap saved at the end of a run and loaded at the start of the
-next one in the same environment (``hsplan plan --roadmap FILE``), so that repeated queries in
-one building start warm.
+next one in the same building (``hsplan plan --roadmap FILE``), so that repeated queries in
+one building start warm, also after some furniture moved.
 
 The file is a NumPy ``.npz`` archive (uncompressed, no pickles) of five arrays and a JSON header:
 
 - ``states`` (n, dof) float64: the roadmap's collision-free configurations;
-- ``edges`` (m, 2) int64: its live edges, pairs of rows of ``states``, lower first (edges found
+- ``edges`` (m, 2) int32: its live edges, pairs of rows of ``states``, lower first (edges found
   colliding are not in it);
 - ``costs`` (m,) float64: each edge's cost;
 - ``valid``, ``fine`` (m,) bool: whether the edge was found free at the edge resolution, and
   confirmed at the re-check resolution too (the others are unchecked: lazy);
-- ``header``: a JSON string with ``format`` ("hsplan-roadmap"), ``version`` (1), the hsplan
-  version that wrote it, the joint names, and the guard: digests of the world (workspace,
-  obstacles and the files they name: :meth:`~hsplan.config.scene.Scene.world_digest`), of the
-  robot (:meth:`~hsplan.robot.model.RobotModel.digest`) and of the engine parameters that
-  decide which edges exist and how they are checked (edge resolution, k_rrg, max_edge, the
-  floor filter). Not the start, the target or the scene's name: a roadmap of the same building
-  serves another target. A file whose guard differs is refused, naming what differs; a damaged
-  one is refused with what is wrong.
+- ``header``: a JSON string with ``format`` ("hsplan-roadmap"), ``version`` (2), the hsplan
+  version that wrote it, the joint names, counts, and the guard: digests of the robot
+  (:meth:`~hsplan.robot.model.RobotModel.digest`), of the engine parameters that decide which
+  edges exist and how they are checked (edge resolution, k_rrg, max_edge, the floor filter),
+  and of the world, one for the workspace and one per obstacle with its bounding box
+  (:func:`hsplan.planning.changes.world_guard`). Not the start, the target or the scene's
+  name: a roadmap of the same building serves another target.
+
+A file of another robot or engine configuration is refused, naming what differs; one whose
+world differs by a few obstacles is used after :func:`hsplan.planning.changes.refresh` (near
+what was added or moved: vertices checked again, edges unchecked again); a mostly different
+world, a damaged file or one larger than the cap is refused with what is wrong.
+
+Before a save, :func:`check_ahead` checks edges a next query is likely to use (off the
+planning clock, ``--roadmap-check``).
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ import hashlib
 import io
 import json
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from time import perf_counter
@@ -38,20 +46,22 @@ from hsplan.errors import ConfigError
 from hsplan.io import is_file, not_a_file, write_atomic
 from hsplan.limits import MAX_ROADMAP_BYTES, MAX_ROADMAP_VERTICES
 from hsplan.planning.base import EngineParams, Planner
+from hsplan.planning.changes import Refreshed, compare, new_boxes, refresh, world_guard
 from hsplan.planning.engine.lazyprm import RoadmapMemory
 from hsplan.planning.engine.parts import k_rrg_default
-from hsplan.planning.result import PlanResult
+from hsplan.planning.result import PlanResult, RoadmapReport
 from hsplan.problem import Problem
 
 FORMAT = "hsplan-roadmap"
-VERSION = 1
+VERSION = 2
 #: The engine parameters a roadmap depends on.
 ENGINE_FIELDS = ("resolution", "k_rrg", "max_edge", "floor_filter")
 _ARRAYS = ("states", "edges", "costs", "valid", "fine")
 
 
-def guard(problem: Problem, planner: Planner) -> dict[str, str]:
-    """What a roadmap is valid for: digests of the world, the robot and the engine settings."""
+def guard(problem: Problem, planner: Planner) -> dict[str, Any]:
+    """What a roadmap is valid for: digests of the robot and the engine settings, and the
+    world's guard (:func:`~hsplan.planning.changes.world_guard`)."""
     params = planner.params
     if not isinstance(params, EngineParams):
         raise ConfigError(
@@ -63,14 +73,36 @@ def guard(problem: Problem, planner: Planner) -> dict[str, str]:
         engine["k_rrg"] = k_rrg_default(problem.robot.dof)
     text = json.dumps(engine, sort_keys=True).encode()
     return {
-        "world": problem.scene.world_digest(problem.scene_path),
         "robot": problem.robot.digest(),
         "engine": hashlib.sha256(text).hexdigest(),
+        "engine_parameters": engine,
+        "world": world_guard(problem),
     }
 
 
-def save_roadmap(path: Path, memory: RoadmapMemory, problem: Problem, planner: Planner) -> Path:
-    """Write ``memory`` to ``path`` (atomically) with the guard of ``problem`` and ``planner``."""
+@dataclass(frozen=True)
+class Saved:
+    """What :func:`save_roadmap` wrote."""
+
+    path: Path
+    bytes: int
+    vertices: int
+    edges: int
+    time: float  #: [s], checking ahead not included
+
+
+def save_roadmap(
+    path: Path,
+    memory: RoadmapMemory,
+    problem: Problem,
+    planner: Planner,
+    max_bytes: int = MAX_ROADMAP_BYTES,
+) -> Saved:
+    """Write ``memory`` to ``path`` (atomically) with the guard of ``problem`` and
+    ``planner``; a :class:`~hsplan.errors.ConfigError` (nothing written) if it would be larger
+    than ``max_bytes``."""
+    started = perf_counter()
+    edges = np.asarray(memory.edges).reshape(-1, 2)
     header = {
         "format": FORMAT,
         "version": VERSION,
@@ -78,26 +110,53 @@ def save_roadmap(path: Path, memory: RoadmapMemory, problem: Problem, planner: P
         "joint_names": list(problem.robot.joint_names),
         "guard": guard(problem, planner),
         "vertices": len(memory.states),
+        "edges": len(edges),
+        "valid": int(np.asarray(memory.valid).sum()),
+        "fine": int(np.asarray(memory.fine).sum()),
     }
+    size = estimated_bytes(len(memory.states), len(edges), problem.robot.dof)
+    if size > max_bytes:
+        raise ConfigError(
+            f"--roadmap {path}: the roadmap ({len(memory.states)} vertices, {len(edges)} edges) "
+            f"would take {size / 2**20:.0f} MiB, more than the cap of {max_bytes / 2**20:.0f} "
+            "MiB (--roadmap-max-mb): not written; plan with a shorter --time or a smaller "
+            "--max-samples, or raise the cap"
+        )
     buffer = io.BytesIO()
     np.savez(  # not compressed: 30x faster to write (1.1 s against 0.04 s for 24k vertices)
         buffer,
         header=np.array(json.dumps(header)),
         states=np.asarray(memory.states, dtype=np.float64),
-        edges=np.asarray(memory.edges, dtype=np.int64).reshape(-1, 2),
+        edges=edges.astype(np.int32),
         costs=np.asarray(memory.costs, dtype=np.float64),
         valid=np.asarray(memory.valid, dtype=bool),
         fine=np.asarray(memory.fine, dtype=bool),
     )
-    return write_atomic(path, buffer.getvalue())
+    data = buffer.getvalue()
+    written = write_atomic(path, data)
+    return Saved(written, len(data), len(memory.states), len(edges), perf_counter() - started)
 
 
-def load_roadmap(path: Path, problem: Problem, planner: Planner) -> RoadmapMemory:
-    """The roadmap in ``path``, checked: its format, its arrays, and that its guard is that of
-    ``problem`` and ``planner`` (a :class:`~hsplan.errors.ConfigError` naming the file and what
-    is wrong otherwise)."""
-    option = f"--roadmap {path}"
-    expected = guard(problem, planner)  # first: refuses a planner without a roadmap
+def estimated_bytes(vertices: int, edges: int, dof: int) -> int:
+    """A file's size for a roadmap of this size, within a few kB (its arrays' bytes)."""
+    return vertices * dof * 8 + edges * (2 * 4 + 8 + 2) + 4096
+
+
+@dataclass(frozen=True)
+class Loaded:
+    """A roadmap file read for a problem: the roadmap as it holds in the problem's world, and
+    what was done to it there."""
+
+    memory: RoadmapMemory
+    refreshed: Refreshed
+    bytes: int
+    time: float  #: [s] reading, checking and refreshing
+
+
+def read_roadmap(path: Path, option: str | None = None) -> tuple[dict[str, Any], RoadmapMemory]:
+    """The header and roadmap in ``path``, checked for format and shape only (no guard): a
+    :class:`~hsplan.errors.ConfigError` naming the file and what is wrong otherwise."""
+    option = option or f"--roadmap {path}"
     if not is_file(path):
         raise ConfigError(f"{option}: the file {not_a_file(path)}")
     try:
@@ -116,8 +175,67 @@ def load_roadmap(path: Path, problem: Problem, planner: Planner) -> RoadmapMemor
         raise
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
         raise ConfigError(f"{option}: the file is damaged or not a roadmap ({exc})") from None
-    _check_guard(header, expected, problem, option)
-    return _memory(arrays, len(problem.robot.joint_names), option)
+    names = header.get("joint_names")
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise ConfigError(f"{option}: the roadmap's header has no joint names")
+    return header, _memory(arrays, len(names), option)
+
+
+def roadmap_info(path: Path, problem: Problem | None = None) -> dict[str, Any]:
+    """What the roadmap file ``path`` holds (``hsplan roadmap info``): its header, counts and
+    guard; with ``problem``, what differs between the file's world and robot and the
+    problem's (``changes``, or ``refused`` with the reason)."""
+    option = str(path)
+    header, memory = read_roadmap(path, option)
+    found: dict[str, Any] = header["guard"] if isinstance(header.get("guard"), dict) else {}
+    valid = np.asarray(memory.valid, dtype=bool)
+    info: dict[str, Any] = {
+        "file": str(path),
+        "bytes": path.stat().st_size,
+        "format": header.get("format"),
+        "version": header.get("version"),
+        "hsplan": header.get("hsplan"),
+        "joint_names": header.get("joint_names"),
+        "vertices": len(memory.states),
+        "edges": len(memory.edges),
+        "checked": int(valid.sum()),
+        "confirmed": int(np.asarray(memory.fine, dtype=bool).sum()),
+        "unchecked": int((~valid).sum()),
+        "guard": found,
+    }
+    if problem is not None:
+        world = world_guard(problem)
+        try:
+            if found.get("robot") != problem.robot.digest():
+                raise ConfigError(f"{option}: made for another robot (its config, URDF or SRDF)")
+            if header.get("joint_names") != list(problem.robot.joint_names):
+                raise ConfigError(f"{option}: the roadmap's joints are not the robot's")
+            found_world = found.get("world")
+            if not isinstance(found_world, dict):
+                raise ConfigError(f"{option}: the roadmap file has no guard")
+            change = compare(found_world, world, option)
+            info["changes"] = {
+                "added": list(change.added),
+                "moved": list(change.moved),
+                "removed": list(change.removed),
+            }
+        except ConfigError as refused:
+            info["refused"] = str(refused)
+    return info
+
+
+def load_roadmap(path: Path, problem: Problem, planner: Planner) -> Loaded:
+    """The roadmap in ``path``, checked: its format, its arrays, and that its guard is that of
+    ``problem`` and ``planner`` or differs in a few obstacles only (then refreshed there); a
+    :class:`~hsplan.errors.ConfigError` naming the file and what is wrong otherwise."""
+    started = perf_counter()
+    option = f"--roadmap {path}"
+    expected = guard(problem, planner)  # first: refuses a planner without a roadmap
+    header, memory = read_roadmap(path, option)
+    change = _check_guard(header, expected, problem, option)
+    boxes = new_boxes(change, expected["world"])
+    memory, refreshed = refresh(memory, problem.checker, change, boxes, option)
+    return Loaded(memory, refreshed, path.stat().st_size, perf_counter() - started)
 
 
 def _header(value: np.ndarray, option: str) -> dict[str, Any]:
@@ -136,25 +254,27 @@ def _header(value: np.ndarray, option: str) -> dict[str, Any]:
 
 
 def _check_guard(
-    header: dict[str, Any], expected: dict[str, str], problem: Problem, option: str
-) -> None:
+    header: dict[str, Any], expected: dict[str, Any], problem: Problem, option: str
+) -> Any:
     found = header.get("guard")
-    if not isinstance(found, dict):
+    if not isinstance(found, dict) or not isinstance(found.get("world"), dict):
         raise ConfigError(f"{option}: the roadmap file has no guard")
-    differ = [k for k in ("world", "robot", "engine") if found.get(k) != expected[k]]
+    differ = [k for k in ("robot", "engine") if found.get(k) != expected[k]]
     if differ:
         what = {
-            "world": "the workspace or obstacles (or a file they name)",
             "robot": "the robot (its config, URDF or SRDF)",
             "engine": "the engine parameters (" + ", ".join(ENGINE_FIELDS) + ")",
         }
         raise ConfigError(
-            f"{option}: the roadmap was made in another environment: "
+            f"{option}: the roadmap was made for another "
+            + " and ".join(k for k in differ)
+            + ": "
             + "; ".join(what[k] for k in differ)
             + " differ; give another file, or delete this one to start cold"
         )
     if header.get("joint_names") != list(problem.robot.joint_names):
         raise ConfigError(f"{option}: the roadmap's joints are not the robot's")
+    return compare(found["world"], expected["world"], option)
 
 
 def _memory(arrays: dict[str, np.ndarray], dof: int, option: str) -> RoadmapMemory:
@@ -167,8 +287,9 @@ def _memory(arrays: dict[str, np.ndarray], dof: int, option: str) -> RoadmapMemo
     if not np.isfinite(states).all():
         raise ConfigError(f"{option}: 'states' holds non-finite values")
     edges, costs = arrays["edges"], arrays["costs"]
-    if edges.dtype != np.int64 or edges.ndim != 2 or edges.shape[1] != 2:
-        raise ConfigError(f"{option}: 'edges' is not an (m, 2) int64 array")
+    if edges.dtype != np.int32 or edges.ndim != 2 or edges.shape[1] != 2:
+        raise ConfigError(f"{option}: 'edges' is not an (m, 2) int32 array")
+    edges = edges.astype(np.int64)
     m = len(edges)
     if m and (edges.min() < 0 or edges.max() >= n or (edges[:, 0] >= edges[:, 1]).any()):
         raise ConfigError(
@@ -186,7 +307,7 @@ def _memory(arrays: dict[str, np.ndarray], dof: int, option: str) -> RoadmapMemo
     return RoadmapMemory(states, edges, costs, flags["valid"], flags["fine"] & flags["valid"])
 
 
-def recall_file(path: Path, problem: Problem, planner: Planner) -> RoadmapMemory | None:
+def recall_file(path: Path, problem: Problem, planner: Planner) -> Loaded | None:
     """The roadmap to start from: the file's, or None where there is no file yet (the first
     run in this environment writes it)."""
     if path.exists():
@@ -335,19 +456,64 @@ def keep_file(
     problem: Problem,
     planner: Planner,
     check: float | None = None,
-) -> CheckedAhead | None:
+    max_bytes: int = MAX_ROADMAP_BYTES,
+) -> tuple[CheckedAhead, Saved] | str | None:
     """Save the run's roadmap (``result``'s, whatever its status) to ``path``, after checking
     its edges ahead for ``check`` [s] (None: :data:`CHECK_SHARE` of the run's planning time, at
-    most :data:`MAX_CHECK_TIME`; 0: not at all); None where the run has none (it never
-    started)."""
+    most :data:`MAX_CHECK_TIME`; 0: not at all): what was checked and saved, why nothing was
+    (a roadmap over ``max_bytes``), or None where the run has none (it never started)."""
     memory = result._memory
     if not isinstance(memory, RoadmapMemory):
         return None
+    size = estimated_bytes(len(memory.states), len(memory.edges), problem.robot.dof)
+    if size > max_bytes:  # before checking ahead: its time would be lost
+        try:
+            save_roadmap(path, memory, problem, planner, max_bytes)
+        except ConfigError as refused:
+            return str(refused)
     if check is None:
         check = min(CHECK_SHARE * result.counters.time_total, MAX_CHECK_TIME)
     roots = [problem.start]
     if result.path is not None:
         roots.append(np.asarray(result.path.waypoints)[-1])
     memory, ahead = check_ahead(memory, problem, planner, check, roots)
-    save_roadmap(path, memory, problem, planner)
-    return ahead
+    try:
+        saved = save_roadmap(path, memory, problem, planner, max_bytes)
+    except ConfigError as refused:
+        return str(refused)
+    return ahead, saved
+
+
+def plan_with_file(
+    path: Path,
+    problem: Problem,
+    planner: Planner,
+    run: Callable[[RoadmapMemory | None], PlanResult],
+    check: float | None = None,
+    max_bytes: int = MAX_ROADMAP_BYTES,
+) -> PlanResult:
+    """``run`` (a planning call given the roadmap to start from) with the roadmap of ``path``
+    recalled, refreshed for this world, and the run's roadmap saved back: the result with its
+    :class:`~hsplan.planning.result.RoadmapReport`."""
+    loaded = recall_file(path, problem, planner)
+    result = run(loaded.memory if loaded is not None else None)
+    report: dict[str, Any] = {"file": str(path), "recalled": loaded is not None}
+    if loaded is not None:
+        report.update(loaded.refreshed.as_dict())
+        del report["time"]
+        report.update(read_bytes=loaded.bytes, read_time=loaded.time)
+    kept = keep_file(path, result, problem, planner, check, max_bytes)
+    if isinstance(kept, str):
+        report["not_saved"] = kept
+    elif kept is not None:
+        ahead, saved = kept
+        report.update(
+            ahead_valid=ahead.valid,
+            ahead_dropped=ahead.invalid,
+            ahead_time=ahead.time,
+            saved_bytes=saved.bytes,
+            saved_vertices=saved.vertices,
+            saved_edges=saved.edges,
+            save_time=saved.time,
+        )
+    return result.model_copy(update={"roadmap": RoadmapReport(**report)})

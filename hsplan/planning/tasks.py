@@ -16,9 +16,12 @@ kept; the start, the goals (old goal configurations stay as plain vertices), the
 
 **Carrying** (:mod:`hsplan.planning.carry`): after a step that picks, the next step's world
 holds the object in the hand (and its path begins with the lift); after a step that places,
-the object is an obstacle where it was left. A step whose world changed so starts its roadmap
-cold; a roadmap file keeps the roadmap of the steps in the scene's own world (up to the
-first pick or place).
+the object is an obstacle where it was left. A step that holds an object starts its roadmap
+cold (the robot differs); a step that holds nothing after a place takes the roadmap of the
+last step that held nothing, refreshed where the world changed
+(:func:`hsplan.planning.changes.refresh`: near the placed object, vertices checked again and
+edges unchecked again), or cold if most of it is near the change. A roadmap file keeps the
+roadmap of the steps in the scene's own world (up to the first pick or place).
 
 **A step that fails** ends the task: the result has that step's status and message, and the
 steps before it. The result's ``path`` runs through every step (``steps`` holds each one's).
@@ -35,6 +38,7 @@ from hsplan.errors import ConfigError, ProblemError
 from hsplan.limits import MAX_SAMPLES
 from hsplan.planning.base import Planner, run_identity
 from hsplan.planning.carry import CarryWorld, lift_path
+from hsplan.planning.changes import refresh, shape_change
 from hsplan.planning.engine.lazyprm import RoadmapMemory, warm_up
 from hsplan.planning.result import (
     Budget,
@@ -52,6 +56,7 @@ from hsplan.planning.verify import first_invalid_segment
 from hsplan.problem import Problem
 from hsplan.regions.regions import warm_up as warm_up_regions
 from hsplan.robot.metric import path_length, wrap_angle
+from hsplan.world.shapes import Shape
 
 #: The least time a step is given [s] (a task whose earlier steps used up the budget still
 #: gives the next one a try).
@@ -188,6 +193,10 @@ def plan_task(
     changed_world = False
     #: the roadmap of the steps in the scene's own world (what a roadmap file keeps)
     saved = memory
+    #: the roadmap of the last step that held nothing, and its world's shapes
+    unheld: tuple[RoadmapMemory, list[Shape]] | None = (
+        (memory, list(problem.checker.shapes)) if memory is not None else None
+    )
     for i, step in enumerate(steps):
         begun = perf_counter() - started
         lift = None
@@ -199,6 +208,8 @@ def plan_task(
                 reports[-1] = reports[-1].model_copy(update={"placed": following.placed})
             if following.changed:
                 memory, changed_world = None, True
+                if world is not None and world.holding is None and unheld is not None:
+                    memory = _refreshed(unheld, current)
         # After the step's goal resolution, which is on the task's clock.
         share = step_budget(budget, len(steps) - i, perf_counter() - started, samples, reserve)
         if planner.keeps_roadmap:
@@ -212,6 +223,8 @@ def plan_task(
         memory = result._memory if planner.keeps_roadmap else None
         if not changed_world:
             saved = memory
+        if memory is not None and (world is None or world.holding is None):
+            unheld = (memory, list(current.checker.shapes))
         report = _report(step.name, result, share, begun, perf_counter() - started)
         if world is not None:
             report = report.model_copy(
@@ -320,3 +333,15 @@ def _combined(
     )
     result._memory = memory
     return result
+
+
+def _refreshed(unheld: tuple[RoadmapMemory, list[Shape]], problem: Problem) -> RoadmapMemory | None:
+    """The roadmap of the last step that held nothing, made true in ``problem``'s world (an
+    object placed since); None where most of it is near the change (the step starts cold)."""
+    memory, shapes = unheld
+    change, boxes = shape_change(shapes, list(problem.checker.shapes))
+    try:
+        refreshed, _ = refresh(memory, problem.checker, change, boxes, f"step {problem.step}")
+    except ConfigError:
+        return None
+    return refreshed

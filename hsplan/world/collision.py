@@ -302,6 +302,11 @@ class CollisionChecker:
         return SolidFloor.build(self.shapes, base_points(rigid))
 
     @property
+    def reach_center(self) -> np.ndarray:
+        """Centre (3,) of the reach sphere in the base frame [m] (see :attr:`reach_radius`)."""
+        return np.asarray(self._reach_center, dtype=float).copy()
+
+    @property
     def reach_radius(self) -> float:
         """Radius [m] around the first arm joint that contains the robot in any arm posture."""
         return self._reach_radius
@@ -313,6 +318,13 @@ class CollisionChecker:
         base = np.atleast_2d(base)
         ax, ay = self._floor_anchor(base[:, 0], base[:, 1], np.cos(base[:, 2]), np.sin(base[:, 2]))
         return self._reach_grid.pairs(np.column_stack([ax, ay]))
+
+    def reach_anchors(self, base: np.ndarray) -> np.ndarray:
+        """World floor positions (N, 2) of the reach sphere's centre for base poses (N, 3):
+        the robot at a base pose, in any arm posture, lies within :attr:`reach_radius` of it."""
+        base = np.atleast_2d(np.asarray(base, dtype=float))
+        ax, ay = self._floor_anchor(base[:, 0], base[:, 1], np.cos(base[:, 2]), np.sin(base[:, 2]))
+        return np.column_stack([ax, ay])
 
     def _floor_anchor(self, x: Any, y: Any, cos_t: Any, sin_t: Any) -> tuple[Any, Any]:
         """World floor position of the reach sphere's centre for base (x, y, theta): python
