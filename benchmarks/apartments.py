@@ -286,31 +286,42 @@ class Grid:
         return clear
 
 
+def _split_line(
+    rng: np.random.Generator, rect: Rect, doors: list[Door]
+) -> tuple[int, float] | None:
+    """Where a wall may split ``rect`` (axis and line, as a door's; across its longer side if
+    it can): both rooms MIN_ROOM deep, the wall 0.6 m clear of the doors in the walls it
+    meets. None if nowhere."""
+    for axis in sorted((0, 1), key=lambda a: rect[a] - rect[a + 2]):
+        lo, hi = rect[axis], rect[axis + 2]
+        if hi - lo < 2 * MIN_ROOM + 0.05:  # (+ 5 cm: no float noise in the draw below)
+            continue
+        across = (rect[1 - axis], rect[3 - axis])
+        near = [d for d in doors if d.axis == 1 - axis and d.line in across and lo < d.at < hi]
+        for _ in range(SPLIT_TRIES):
+            line = _rounded(rng.uniform(lo + MIN_ROOM, hi - MIN_ROOM))
+            if all(abs(line - d.at) >= d.width / 2 + WALL / 2 + 0.6 for d in near):
+                return axis, line
+    return None
+
+
 def _split(
     rng: np.random.Generator, width: float, height: float, n: int
 ) -> tuple[list[Rect], list[Door], list[Split]]:
-    """``n`` room extents, the doors joining them and the splits' walls (axis, line, from,
-    to, door): the largest splittable room is split across its longer side by a wall with
-    one door (so every room stays reachable), the wall 0.6 m clear of the doors already in
-    the walls it meets."""
-    rects: list[Rect] = [(-width / 2, -height / 2, width / 2, height / 2)]
-    doors: list[Door] = []
-    splits: list[Split] = []
-    while len(rects) < n:
-        for rect in sorted(rects, key=lambda r: -(r[2] - r[0]) * (r[3] - r[1])):
-            axis = 0 if rect[2] - rect[0] >= rect[3] - rect[1] else 1
-            lo, hi = rect[axis], rect[axis + 2]
-            if hi - lo < 2 * MIN_ROOM + 0.05:  # (+ 5 cm: no float noise in the draw below)
-                continue
+    """``n`` room extents, the doors joining them and the splits' walls: the largest room
+    that can be split (:func:`_split_line`) is split by a wall with one door, so every room
+    stays reachable; a floor that cannot be split into ``n`` is drawn again."""
+    for _ in range(SPLIT_TRIES):
+        rects: list[Rect] = [(-width / 2, -height / 2, width / 2, height / 2)]
+        doors: list[Door] = []
+        splits: list[Split] = []
+        while len(rects) < n:
+            by_size = sorted(rects, key=lambda r: (r[0] - r[2]) * (r[3] - r[1]))
+            found = next(((r, cut) for r in by_size if (cut := _split_line(rng, r, doors))), None)
+            if found is None:
+                break
+            rect, (axis, line) = found
             across = (rect[1 - axis], rect[3 - axis])
-            # Doors in the walls the new one meets: those along the split's direction.
-            near = [d for d in doors if d.axis == 1 - axis and d.line in across and lo < d.at < hi]
-            for _ in range(SPLIT_TRIES):
-                line = _rounded(rng.uniform(lo + MIN_ROOM, hi - MIN_ROOM))
-                if all(abs(line - d.at) >= d.width / 2 + WALL / 2 + 0.6 for d in near):
-                    break
-            else:
-                continue
             gap = _rounded(rng.uniform(0.9, 1.1))
             at = _rounded(rng.uniform(across[0] + gap / 2 + 0.6, across[1] - gap / 2 - 0.6))
             door = Door(axis, line, at, gap)
@@ -320,10 +331,9 @@ def _split(
             a, b = list(rect), list(rect)
             a[axis + 2], b[axis] = line, line
             rects += [tuple(a), tuple(b)]  # type: ignore[list-item]
-            break
         else:
-            raise RuntimeError(f"no room of {rects} can be split")
-    return rects, doors, splits
+            return rects, doors, splits
+    raise RuntimeError(f"a {width} m x {height} m floor does not split into {n} rooms")
 
 
 def _walls(width: float, height: float, splits: list[Split]) -> list[dict[str, object]]:
