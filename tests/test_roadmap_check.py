@@ -105,3 +105,37 @@ def test_roadmap_check_option(run: tuple[Problem, Any, Any], tmp_path: Path) -> 
     assert not (tmp_path / "big.npz").exists()
     shown = runner.invoke(app, ["plan", "p3_shelf", "--roadmap-check", "1", "--max-samples", "10"])
     assert shown.exit_code == 2 and "--roadmap-check" in shown.stderr
+
+
+def test_a_saved_roadmap_keeps_its_checked_edges_and_each_vertexs_shortest(
+    run: tuple[Problem, Any, Any],
+) -> None:
+    from hsplan.planning.roadmaps import sparsify
+
+    _problem, _planner, result = run
+    memory = result._memory
+    sparse = sparsify(memory, 3)
+    kept = {tuple(e) for e in sparse.edges.tolist()}
+    edges, costs, valid = memory.edges, memory.costs, np.asarray(memory.valid)
+    assert all(tuple(e) in kept for e in edges[valid].tolist())
+    assert len(sparse.edges) < len(edges)
+    # An unchecked edge is kept exactly when it is among the 3 shortest unchecked edges of
+    # one of its ends (ties by order).
+    unchecked = np.flatnonzero(~valid)
+    for v in range(len(memory.states)):
+        mine = unchecked[(edges[unchecked] == v).any(axis=1)]
+        shortest = mine[np.lexsort((mine, costs[mine]))][:3]
+        assert all(tuple(edges[e].tolist()) in kept for e in shortest)
+    for e in unchecked.tolist():
+        if tuple(edges[e].tolist()) not in kept:
+            continue
+        ranks = []
+        for v in edges[e].tolist():
+            mine = unchecked[(edges[unchecked] == v).any(axis=1)]
+            order = mine[np.lexsort((mine, costs[mine]))]
+            ranks.append(int(np.flatnonzero(order == e)[0]))
+        assert min(ranks) < 3
+    np.testing.assert_array_equal(
+        sparse.valid,
+        [tuple(e) in {tuple(x) for x in edges[valid].tolist()} for e in sparse.edges.tolist()],
+    )

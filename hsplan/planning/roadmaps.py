@@ -114,14 +114,8 @@ def save_roadmap(
         "valid": int(np.asarray(memory.valid).sum()),
         "fine": int(np.asarray(memory.fine).sum()),
     }
-    size = estimated_bytes(len(memory.states), len(edges), problem.robot.dof)
-    if size > max_bytes:
-        raise ConfigError(
-            f"--roadmap {path}: the roadmap ({len(memory.states)} vertices, {len(edges)} edges) "
-            f"would take {size / 2**20:.0f} MiB, more than the cap of {max_bytes / 2**20:.0f} "
-            "MiB (--roadmap-max-mb): not written; plan with a shorter --time or a smaller "
-            "--max-samples, or raise the cap"
-        )
+    if estimated_bytes(len(memory.states), len(edges), problem.robot.dof) > max_bytes:
+        raise ConfigError(_too_large(path, memory, max_bytes))  # before building it
     buffer = io.BytesIO()
     np.savez(  # not compressed: 30x faster to write (1.1 s against 0.04 s for 24k vertices)
         buffer,
@@ -133,8 +127,21 @@ def save_roadmap(
         fine=np.asarray(memory.fine, dtype=bool),
     )
     data = buffer.getvalue()
+    if len(data) > max_bytes:  # the header too (a digest per obstacle)
+        raise ConfigError(_too_large(path, memory, max_bytes))
     written = write_atomic(path, data)
     return Saved(written, len(data), len(memory.states), len(edges), perf_counter() - started)
+
+
+def _too_large(path: Path, memory: RoadmapMemory, max_bytes: int) -> str:
+    n, m = len(memory.states), len(memory.edges)
+    size = estimated_bytes(n, m, np.asarray(memory.states).reshape(n, -1).shape[1])
+    return (
+        f"--roadmap {path}: the roadmap ({n} vertices, {m} edges) would take "
+        f"{size / 2**20:.1f} MiB, more than the cap of {max_bytes / 2**20:.1f} MiB "
+        "(--roadmap-max-mb): not written; plan with a shorter --time or a smaller "
+        "--max-samples, or raise the cap"
+    )
 
 
 def estimated_bytes(vertices: int, edges: int, dof: int) -> int:
@@ -450,6 +457,40 @@ def check_ahead(
     return checked, CheckedAhead(found["valid"], found["invalid"], left, perf_counter() - started)
 
 
+#: A saved roadmap keeps every checked edge and, of the unchecked ones, each vertex's this
+#: many shortest (an edge stays if it is among either end's). LazyPRM* gives each vertex
+#: k_rrg log n candidate edges (about 40 in a 10 s run); a next query needs the roadmap's
+#: connectivity more than all of them, and every new sample still connects to its k_rrg log n
+#: nearest, old vertices included. Measured on 10 s runs, coupled, second query 10 s, 3 seeds
+#: (medians): the file shrinks from 30 to 6.5 MB (l2_house) and 23.5 to 5.1 MB (l1_flat); the
+#: warm first path comes at 0.21 s instead of 0.29 s, and 0.10 s instead of 0.17 s; the
+#: simplified cost after 10 s is 25.81 against 25.22 (+2 %) and 8.80 against 8.85 (-1 %).
+UNCHECKED_PER_VERTEX = 8
+
+
+def sparsify(memory: RoadmapMemory, per_vertex: int = UNCHECKED_PER_VERTEX) -> RoadmapMemory:
+    """``memory`` with every checked edge and each vertex's ``per_vertex`` shortest unchecked
+    ones (ties by edge order)."""
+    edges = np.asarray(memory.edges, dtype=np.int64).reshape(-1, 2)
+    costs = np.asarray(memory.costs, dtype=float)
+    valid = np.asarray(memory.valid, dtype=bool)
+    unchecked = np.flatnonzero(~valid)
+    keep = valid.copy()
+    n = len(memory.states)
+    # Every (vertex, unchecked edge) incidence, by vertex, then cost, then edge.
+    ends = np.concatenate([edges[unchecked, 0], edges[unchecked, 1]])
+    ids = np.concatenate([unchecked, unchecked])
+    order = np.lexsort((ids, costs[ids], ends))
+    first = np.searchsorted(ends[order], np.arange(n))
+    rank = np.arange(len(order)) - first[ends[order]]
+    keep[ids[order[rank < per_vertex]]] = True
+    if keep.all():
+        return memory
+    return RoadmapMemory(
+        memory.states, edges[keep], costs[keep], valid[keep], np.asarray(memory.fine)[keep]
+    )
+
+
 def keep_file(
     path: Path,
     result: PlanResult,
@@ -458,19 +499,17 @@ def keep_file(
     check: float | None = None,
     max_bytes: int = MAX_ROADMAP_BYTES,
 ) -> tuple[CheckedAhead, Saved] | str | None:
-    """Save the run's roadmap (``result``'s, whatever its status) to ``path``, after checking
-    its edges ahead for ``check`` [s] (None: :data:`CHECK_SHARE` of the run's planning time, at
+    """Save the run's roadmap (``result``'s, whatever its status) to ``path``, sparsified
+    (:func:`sparsify`) and after checking its edges ahead for ``check`` [s] (None: :data:`CHECK_SHARE` of the run's planning time, at
     most :data:`MAX_CHECK_TIME`; 0: not at all): what was checked and saved, why nothing was
     (a roadmap over ``max_bytes``), or None where the run has none (it never started)."""
     memory = result._memory
     if not isinstance(memory, RoadmapMemory):
         return None
+    memory = sparsify(memory)
     size = estimated_bytes(len(memory.states), len(memory.edges), problem.robot.dof)
-    if size > max_bytes:  # before checking ahead: its time would be lost
-        try:
-            save_roadmap(path, memory, problem, planner, max_bytes)
-        except ConfigError as refused:
-            return str(refused)
+    if size > max_bytes:  # refused before checking ahead, whose time would be lost
+        return _too_large(path, memory, max_bytes)
     if check is None:
         check = min(CHECK_SHARE * result.counters.time_total, MAX_CHECK_TIME)
     roots = [problem.start]

@@ -65,7 +65,7 @@ class EdgeFilter(Protocol):
 RECALL_INFLATION = 1.3
 #: Searches of a recalled roadmap done with a fresh A* before the incremental search starts
 #: (at the first solution, or after these many): few searches are cheaper as A*, many as LPA*.
-RECALL_ASTAR_SEARCHES = 3
+RECALL_ASTAR_SEARCHES = 12
 #: Those A* searches weigh the heuristic by this (weighted A*): their path costs at most this
 #: times the shortest under the searched costs, and expands about half the vertices
 #: (l2_house: 14k instead of 24k of 37k). Later searches are LPA*'s, with the plain heuristic.
