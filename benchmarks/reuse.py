@@ -127,6 +127,12 @@ def _write(folder: Path, doc: dict[str, Any], name: str, **changes: Any) -> str:
     return str(path)
 
 
+def _first_query(scene: str, planner: str, file: Path) -> dict[str, Any]:
+    """The first query: the building's own target, FIRST_TIME s, writing ``file``."""
+    job = {"scene": scene, "planner": planner, "seed": 0, "time": FIRST_TIME}
+    return _run({**job, "roadmap": str(file)})
+
+
 def _cold_and_warm(
     pool: ThreadPoolExecutor, scene: str, planner: str, file: Path, seeds: int, exact: bool
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
@@ -188,15 +194,7 @@ def part_second(seeds: int, pool: ThreadPoolExecutor, folder: Path) -> list[bool
         second_scene = _write(folder, doc, f"{name}_q2", goal=second)
         for planner in PLANNERS:
             file = folder / f"{name}-{planner}.npz"
-            first = _run(
-                {
-                    "scene": first_scene,
-                    "planner": planner,
-                    "seed": 0,
-                    "time": FIRST_TIME,
-                    "roadmap": str(file),
-                }
-            )
+            first = _first_query(first_scene, planner, file)
             cold, warm = _cold_and_warm(pool, second_scene, planner, file, seeds, False)
             share, line = _row(f"{name} (first query {first['status']})", planner, cold, warm)
             print(line)
@@ -270,15 +268,7 @@ def part_changed(seeds: int, pool: ThreadPoolExecutor, folder: Path) -> list[boo
         first_scene = _write(folder, doc, f"{name}_q1")
         for planner in PLANNERS:
             file = folder / f"{name}-{planner}-changed.npz"
-            first = _run(
-                {
-                    "scene": first_scene,
-                    "planner": planner,
-                    "seed": 0,
-                    "time": FIRST_TIME,
-                    "roadmap": str(file),
-                }
-            )
+            first = _first_query(first_scene, planner, file)
             spot = _parcel_spot(doc, first["path"]) if first["path"] else [0.0, 0.0]
             scene, what = _changed(folder, doc, name, MOVED[name], spot, second)
             cold, warm = _cold_and_warm(pool, scene, planner, file, seeds, True)
@@ -290,11 +280,12 @@ def part_changed(seeds: int, pool: ThreadPoolExecutor, folder: Path) -> list[boo
             clean.append(all(r["status"] == "SUCCESS" and r["exact"] for r in warm if r["initial"]))
             r0 = reports[0] if reports else {}
             notes.append(
-                f"- {name} / {planner}: {what}; refreshed: {r0.get('rechecked_vertices')} "
-                f"vertices checked again, {r0.get('dropped_vertices')} dropped, "
+                f"- {name} / {planner}: {what}; refreshed: {r0.get('suspect_vertices')} "
+                f"vertices suspect (checked when a path uses them), "
                 f"{r0.get('unchecked_again')} edges unchecked again, "
-                f"{r0.get('kept_checked')} kept as checked; exact-free warm paths: "
-                f"{sum(bool(r['exact']) for r in warm)} of {len(warm)}"
+                f"{r0.get('kept_checked')} kept as checked; at the save "
+                f"{r0.get('dropped_vertices')} colliding vertices dropped; exact-free warm "
+                f"paths: {sum(bool(r['exact']) for r in warm)} of {len(warm)}"
             )
     print("\n".join(notes))
     held = [s is not None and s <= 0.5 for s in shares]

@@ -17,7 +17,13 @@ from typer.testing import CliRunner
 from hsplan.cli import app
 from hsplan.errors import ConfigError
 from hsplan.planning import Budget, PlanStatus, plan
-from hsplan.planning.changes import _point_box_distance, _segment_box_distance, shape_box
+from hsplan.planning.changes import (
+    _point_box_distance,
+    _segment_box_distance,
+    _segments_near_boxes,
+    settle,
+    shape_box,
+)
 from hsplan.planning.engine.edges import VALID, check_edges
 from hsplan.planning.registry import make_planner
 from hsplan.planning.roadmaps import check_ahead, load_roadmap, roadmap_info, save_roadmap
@@ -96,6 +102,11 @@ def test_distances_to_boxes_are_exact() -> None:
         brute = _point_box_distance(points, lo, hi).min(axis=0)
         np.testing.assert_allclose(found[i], brute, atol=2e-3)
         assert (found[i] <= brute + 1e-9).all()  # never more than the true distance
+    # The compiled test agrees with the reference at every reach.
+    for reach in (0.0, 0.3, 1.0, 2.5):
+        np.testing.assert_array_equal(
+            _segments_near_boxes(a, b, lo, hi, reach), (found <= reach).any(axis=1)
+        )
 
 
 def test_shape_boxes_hold_their_shapes() -> None:
@@ -120,12 +131,16 @@ def test_what_a_refreshed_roadmap_keeps_is_free_in_the_new_world(first: dict[str
     report, memory = loaded.refreshed, loaded.memory
     assert report.change.added == ("parcel",)
     assert report.change.moved == ("drum",) and report.change.removed == ("crate_south",)
-    assert report.rechecked_vertices > 0 and report.dropped_vertices > 0
-    assert 0 < report.rechecked_vertices < report.vertices
-    assert len(memory) == report.vertices - report.dropped_vertices
-    # Every vertex kept is free now; every edge kept as checked is free at the edge
-    # resolution, and confirmed ones at the verification resolution too.
-    assert changed.checker.are_free(memory.states).all()
+    assert 0 < report.suspect_vertices < report.vertices
+    assert len(memory) == report.vertices and memory.suspect.sum() == report.suspect_vertices
+    # Every vertex not suspect is free now, and some suspect ones collide (the parcel stands
+    # on the old path); no checked edge ends at a suspect vertex.
+    suspect = memory.suspect
+    assert changed.checker.are_free(memory.states[~suspect]).all()
+    assert not changed.checker.are_free(memory.states[suspect]).all()
+    assert not suspect[memory.edges[memory.valid]].any()
+    # Every edge kept as checked is free at the edge resolution, and confirmed ones at the
+    # verification resolution too.
     for flags, resolution in ((memory.valid, 0.01), (memory.fine, 0.0025)):
         ids = np.flatnonzero(flags)
         assert len(ids)
@@ -138,6 +153,11 @@ def test_what_a_refreshed_roadmap_keeps_is_free_in_the_new_world(first: dict[str
             changed.wraps,
         ).verdicts
         assert (verdicts == VALID).all()
+    # Settled before a save: the colliding suspects dropped with their edges, the rest kept.
+    settled, dropped, dropped_edges = settle(memory, changed.checker)
+    assert dropped > 0 and dropped_edges > 0 and settled.suspect is None
+    assert len(settled) == len(memory) - dropped
+    assert changed.checker.are_free(settled.states).all()
     # Edges near the parcel that were checked are unchecked again, and some stayed checked.
     assert report.unchecked_again > 0 and report.kept_checked > 0
 
@@ -166,6 +186,10 @@ def test_the_cli_says_what_changed_and_refuses_a_mostly_different_world(
     assert "the world changed (added parcel, moved drum, removed crate_south)" in shown.stdout
     record = json.loads((tmp_path / "a.json").read_text())["roadmap"]
     assert record["recalled"] and record["added"] == ["parcel"] and record["saved_bytes"] > 0
+    assert record["suspect_vertices"] > 0 and record["dropped_vertices"] > 0
+    # What was saved holds only vertices free in the changed world.
+    saved = load_roadmap(file, first["changed"], first["planner"]).memory
+    assert saved.suspect is None and first["changed"].checker.are_free(saved.states).all()
     # The file now holds the changed world: a second run there changes nothing.
     again = runner.invoke(
         app, [*args, "--roadmap", str(file), "--out", str(tmp_path / "b.json"), "--quiet"]

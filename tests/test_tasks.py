@@ -269,7 +269,7 @@ def test_roadmap_files_round_trip_and_guard_their_world(
     back = loaded.memory
     for name in ("states", "edges", "costs", "valid", "fine"):
         np.testing.assert_array_equal(getattr(back, name), getattr(result._memory, name))
-    assert loaded.refreshed.change.none and loaded.refreshed.rechecked_vertices == 0
+    assert loaded.refreshed.change.none and loaded.refreshed.suspect_vertices == 0
     # the same world with another target: used
     other = load_problem(_write(tmp_path, "p1_other", goal=PLACE))
     assert len(load_roadmap(file, other, planner).memory) == len(back)

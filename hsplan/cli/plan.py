@@ -437,33 +437,33 @@ def planners(
 
 def _print_roadmap(out: Any, report: Any) -> None:
     """What the run did with its roadmap file: recalled, refreshed, checked ahead, saved."""
+    from hsplan.planning.changes import WorldChange
+
     if report.recalled:
-        changed = ", ".join(
-            f"{what} {', '.join(names)}"
-            for what, names in (
-                ("added", report.added),
-                ("moved", report.moved),
-                ("removed", report.removed),
-            )
-            if names
-        )
+        change = WorldChange(tuple(report.added), tuple(report.moved), tuple(report.removed))
+        changed = "" if change.none else change.describe()
         line = (
             f"  roadmap {report.file}: {report.vertices} vertices, {report.edges} edges "
             f"recalled in {report.read_time:.2f} s"
         )
         if changed:
             line += (
-                f"; the world changed ({changed}): {report.rechecked_vertices} vertices "
-                f"checked again, {report.dropped_vertices} dropped with {report.dropped_edges} "
-                f"edges, {report.unchecked_again} edges unchecked again, "
+                f"; the world changed ({changed}): {report.suspect_vertices} vertices near it "
+                f"checked again before use, {report.unchecked_again} edges unchecked again, "
                 f"{report.kept_checked} kept as checked"
             )
         out.print(line, markup=False)
     if report.not_saved:
         error_console().print(f"warning: {report.not_saved}", markup=False)
     elif report.saved_bytes:
+        dropped = (
+            f" ({report.dropped_vertices} colliding vertices dropped with "
+            f"{report.dropped_edges} edges)"
+            if report.dropped_vertices
+            else ""
+        )
         out.print(
-            f"  roadmap saved: {report.saved_vertices} vertices, {report.saved_edges} edges, "
+            f"  roadmap saved{dropped}: {report.saved_vertices} vertices, {report.saved_edges} edges, "
             f"{report.saved_bytes / 2**20:.1f} MiB in {report.save_time:.2f} s, after checking "
             f"{report.ahead_valid + report.ahead_dropped} edges ahead in {report.ahead_time:.2f} s",
             markup=False,

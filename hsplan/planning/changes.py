@@ -17,9 +17,11 @@ removed, and :func:`refresh` makes the roadmap true in the new world:
   vertex whose sphere misses every new box, and an edge whose swept sphere does (the chord
   between its end points' sphere centres, widened by the radius and twice the centre's
   offset from the base axis), are as free as they were checked. The test is on the floor plane, conservative in height.
-- The vertices near a new box are checked again (in one batch, the planner's own checker);
-  those now colliding are dropped with their edges. The edges near one are marked unchecked
-  again: the lazy search checks them if a path needs them.
+- The vertices near a new box become *suspect* and the edges near one unchecked again: the
+  lazy search checks a suspect vertex when a path first uses it (removing every edge of one
+  that collides, as it removes a colliding edge), and an unchecked edge likewise. So a warm
+  query pays only for what its paths touch. Before a roadmap is saved the suspects left are
+  checked off the clock (:func:`settle`) and those colliding dropped with their edges.
 - A world that differs in its workspace, or in more than half its obstacles, or where more
   than half the roadmap lies near what changed, is "mostly different": refused (a file) or
   not recalled (a task step), naming what differs.
@@ -34,6 +36,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numba import njit
 
 from hsplan.errors import ConfigError
 
@@ -99,16 +102,17 @@ class WorldChange:
         return self.added + self.moved
 
     def describe(self) -> str:
+        """``added A, B, moved C, removed D`` (moved: moved or changed otherwise)."""
         parts = [
             f"{what} {', '.join(names)}"
             for what, names in (
                 ("added", self.added),
-                ("moved or changed", self.moved),
+                ("moved", self.moved),
                 ("removed", self.removed),
             )
             if names
         ]
-        return "; ".join(parts) or "nothing"
+        return ", ".join(parts) or "nothing"
 
 
 def compare(found: dict[str, Any], expected: dict[str, Any], what: str) -> WorldChange:
@@ -157,11 +161,9 @@ class Refreshed:
     """What :func:`refresh` did to a roadmap for a changed world."""
 
     change: WorldChange = field(default_factory=WorldChange)
-    vertices: int = 0  #: in the roadmap before
-    edges: int = 0  #: live edges before
-    rechecked_vertices: int = 0  #: near a new box, checked again
-    dropped_vertices: int = 0  #: of those, now colliding: dropped with their edges
-    dropped_edges: int = 0  #: edges of dropped vertices
+    vertices: int = 0  #: in the roadmap
+    edges: int = 0  #: live edges
+    suspect_vertices: int = 0  #: near a new box: checked again before a path uses them
     unchecked_again: int = 0  #: checked edges near a new box, marked unchecked
     kept_checked: int = 0  #: checked edges kept as checked
     time: float = 0.0  #: [s]
@@ -173,9 +175,7 @@ class Refreshed:
             "removed": list(self.change.removed),
             "vertices": self.vertices,
             "edges": self.edges,
-            "rechecked_vertices": self.rechecked_vertices,
-            "dropped_vertices": self.dropped_vertices,
-            "dropped_edges": self.dropped_edges,
+            "suspect_vertices": self.suspect_vertices,
             "unchecked_again": self.unchecked_again,
             "kept_checked": self.kept_checked,
             "time": self.time,
@@ -219,7 +219,7 @@ def refresh(
     offset = float(np.hypot(*checker.reach_center[:2]))
     lo, hi = boxes[:, 0, :2], boxes[:, 1, :2]
     # Vertices whose reach sphere meets a new box (on the floor plane).
-    near_vertex = (_point_box_distance(anchors, lo, hi) <= radius).any(axis=1)
+    near_vertex = np.asarray((_point_box_distance(anchors, lo, hi) <= radius).any(axis=1))
     if near_vertex.sum() > MOSTLY * n:
         raise ConfigError(
             f"{what}: {int(near_vertex.sum())} of the roadmap's {n} vertices are near what "
@@ -229,34 +229,35 @@ def refresh(
     # Edges whose swept reach sphere may meet one: along an edge the sphere's centre stays
     # within twice its offset from the base axis of the chord between the end points'
     # centres, so the chord widened by that and the radius holds the edge's robot.
-    chord = _segment_box_distance(anchors[edges[:, 0]], anchors[edges[:, 1]], lo, hi)
-    near_edge = (chord <= radius + 2 * offset).any(axis=1)
-    candidates = np.flatnonzero(near_vertex)
-    free = checker.are_free(states[candidates]) if len(candidates) else np.zeros(0, dtype=bool)
-    dropped = candidates[~free]
-    keep_vertex = np.ones(n, dtype=bool)
-    keep_vertex[dropped] = False
-    keep_edge = keep_vertex[edges[:, 0]] & keep_vertex[edges[:, 1]]
+    reach = radius + 2 * offset
+    a, b = anchors[edges[:, 0]], anchors[edges[:, 1]]
+    # Only an edge whose bounding box, grown by the reach, meets a box can be near it.
+    grown_lo, grown_hi = np.minimum(a, b) - reach, np.maximum(a, b) + reach
+    maybe = np.flatnonzero(
+        ((grown_lo[:, None] <= hi[None]) & (grown_hi[:, None] >= lo[None])).all(axis=2).any(axis=1)
+    )
+    near_edge = np.zeros(m, dtype=bool)
+    near_edge[maybe] = _segments_near_boxes(a[maybe], b[maybe], lo, hi, reach)
     valid = np.asarray(memory.valid, dtype=bool) & ~near_edge
-    fine = np.asarray(memory.fine, dtype=bool) & valid
-    index = np.cumsum(keep_vertex) - 1  # old row -> new row
+    suspect: np.ndarray = near_vertex.copy()
+    if memory.suspect is not None:
+        suspect |= np.asarray(memory.suspect, dtype=bool)
     refreshed = RoadmapMemory(
-        states[keep_vertex],
-        index[edges[keep_edge]],
-        np.asarray(memory.costs)[keep_edge],
-        valid[keep_edge],
-        fine[keep_edge],
+        states,
+        edges,
+        np.asarray(memory.costs),
+        valid,
+        np.asarray(memory.fine, dtype=bool) & valid,
+        suspect if suspect.any() else None,
     )
     was_valid = np.asarray(memory.valid, dtype=bool)
     report = Refreshed(
         change,
         n,
         m,
-        rechecked_vertices=len(candidates),
-        dropped_vertices=len(dropped),
-        dropped_edges=int((~keep_edge).sum()),
-        unchecked_again=int((was_valid & near_edge & keep_edge).sum()),
-        kept_checked=int(valid[keep_edge].sum()),
+        suspect_vertices=int(near_vertex.sum()),
+        unchecked_again=int((was_valid & near_edge).sum()),
+        kept_checked=int(valid.sum()),
         time=perf_counter() - started,
     )
     return refreshed, report
@@ -266,6 +267,48 @@ def _point_box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> n
     """Distance (n, k) from each point (n, 2) to each box [lo, hi] (k, 2) on the plane."""
     gap = np.maximum(lo[None] - points[:, None], 0.0) + np.maximum(points[:, None] - hi[None], 0.0)
     return np.hypot(gap[..., 0], gap[..., 1])
+
+
+@njit(cache=True)
+def _segments_near_boxes(
+    a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, reach: float
+) -> np.ndarray:
+    """Whether each segment a[i]-b[i] (m, 2) comes within ``reach`` of a box (k, 2) on the
+    plane: the compiled :func:`_segment_box_distance` (which the tests compare it with)."""
+    out = np.zeros(a.shape[0], dtype=np.bool_)
+    for i in range(a.shape[0]):
+        ax, ay, dx, dy = a[i, 0], a[i, 1], b[i, 0] - a[i, 0], b[i, 1] - a[i, 1]
+        length2 = max(dx * dx + dy * dy, 1e-300)
+        for j in range(lo.shape[0]):
+            # Liang-Barsky: does the segment enter the box?
+            t0, t1 = 0.0, 1.0
+            for start, d, low, high in ((ax, dx, lo[j, 0], hi[j, 0]), (ay, dy, lo[j, 1], hi[j, 1])):
+                if d == 0.0:
+                    if start < low or start > high:
+                        t0, t1 = 1.0, 0.0
+                else:
+                    u, v = (low - start) / d, (high - start) / d
+                    t0, t1 = max(t0, min(u, v)), min(t1, max(u, v))
+            if t0 <= t1:
+                out[i] = True
+                break
+            best = np.inf
+            for px, py in ((ax, ay), (ax + dx, ay + dy)):  # the end points to the box
+                gx = max(lo[j, 0] - px, 0.0) + max(px - hi[j, 0], 0.0)
+                gy = max(lo[j, 1] - py, 0.0) + max(py - hi[j, 1], 0.0)
+                best = min(best, np.hypot(gx, gy))
+            for cx, cy in (
+                (lo[j, 0], lo[j, 1]),
+                (lo[j, 0], hi[j, 1]),
+                (hi[j, 0], hi[j, 1]),
+                (hi[j, 0], lo[j, 1]),
+            ):
+                t = min(max(((cx - ax) * dx + (cy - ay) * dy) / length2, 0.0), 1.0)
+                best = min(best, np.hypot(cx - ax - t * dx, cy - ay - t * dy))
+            if best <= reach:
+                out[i] = True
+                break
+    return out
 
 
 def _segment_box_distance(
@@ -328,3 +371,20 @@ def shape_change(old: list[Shape], new: list[Shape]) -> tuple[WorldChange, np.nd
     )
     boxes = np.stack([shape_box(s) for s in fresh]) if fresh else np.zeros((0, 2, 3))
     return change, boxes
+
+
+def settle(memory: RoadmapMemory, checker: CollisionChecker) -> tuple[RoadmapMemory, int, int]:
+    """``memory`` with its suspect vertices checked: the colliding ones dropped with their
+    edges, the others no longer suspect; and how many vertices and edges were dropped."""
+    from hsplan.planning.engine.lazyprm import RoadmapMemory
+
+    if memory.suspect is None or not np.asarray(memory.suspect).any():
+        return memory, 0, 0
+    suspect = np.flatnonzero(memory.suspect)
+    drop = np.zeros(len(memory.states), dtype=bool)
+    drop[suspect[~checker.are_free(memory.states[suspect])]] = True
+    plain = RoadmapMemory(
+        memory.states, memory.edges, memory.costs, memory.valid, memory.fine, None
+    )
+    kept = plain.without_vertices(drop)
+    return kept, int(drop.sum()), len(memory.edges) - len(kept.edges)

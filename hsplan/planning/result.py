@@ -229,10 +229,13 @@ class RoadmapReport(Record):
     removed: list[str] = Field(default_factory=list)
     vertices: int = 0  #: in the file
     edges: int = 0  #: in the file
-    rechecked_vertices: int = 0  #: near an added or moved obstacle, checked again
-    dropped_vertices: int = 0  #: of those, colliding now: dropped with their edges
-    dropped_edges: int = 0
+    #: near an added or moved obstacle: checked again before a path used them
+    suspect_vertices: int = 0
     unchecked_again: int = 0  #: checked edges near an added or moved obstacle
+    #: vertices found colliding (by a path, or checked before the save), dropped with their
+    #: edges from the saved file
+    dropped_vertices: int = 0
+    dropped_edges: int = 0
     kept_checked: int = 0  #: checked edges recalled as checked
     ahead_valid: int = 0  #: edges checked ahead before the save and found free
     ahead_dropped: int = 0  #: edges checked ahead and found colliding (not saved)

@@ -34,7 +34,7 @@ import io
 import json
 import zipfile
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from time import perf_counter
 from typing import Any
@@ -46,7 +46,7 @@ from hsplan.errors import ConfigError
 from hsplan.io import is_file, not_a_file, write_atomic
 from hsplan.limits import MAX_ROADMAP_BYTES, MAX_ROADMAP_VERTICES
 from hsplan.planning.base import EngineParams, Planner
-from hsplan.planning.changes import Refreshed, compare, new_boxes, refresh, world_guard
+from hsplan.planning.changes import Refreshed, compare, new_boxes, refresh, settle, world_guard
 from hsplan.planning.engine.lazyprm import RoadmapMemory
 from hsplan.planning.engine.parts import k_rrg_default
 from hsplan.planning.result import PlanResult, RoadmapReport
@@ -89,6 +89,9 @@ class Saved:
     vertices: int
     edges: int
     time: float  #: [s], checking ahead not included
+    #: suspect vertices found colliding before the save, dropped with their edges
+    dropped_vertices: int = 0
+    dropped_edges: int = 0
 
 
 def save_roadmap(
@@ -452,7 +455,7 @@ def check_ahead(
             free = check(chunk, params.resolution)
             valid[chunk[free]] = True
             found["valid"] += int(free.sum())
-    checked = RoadmapMemory(states, edges[keep], costs[keep], valid[keep], fine[keep] & valid[keep])
+    checked = memory.with_edges(keep, valid=valid[keep], fine=fine[keep])
     left = int((~valid[keep]).sum())
     return checked, CheckedAhead(found["valid"], found["invalid"], left, perf_counter() - started)
 
@@ -486,9 +489,7 @@ def sparsify(memory: RoadmapMemory, per_vertex: int = UNCHECKED_PER_VERTEX) -> R
     keep[ids[order[rank < per_vertex]]] = True
     if keep.all():
         return memory
-    return RoadmapMemory(
-        memory.states, edges[keep], costs[keep], valid[keep], np.asarray(memory.fine)[keep]
-    )
+    return memory.with_edges(keep)
 
 
 def keep_file(
@@ -506,6 +507,7 @@ def keep_file(
     memory = result._memory
     if not isinstance(memory, RoadmapMemory):
         return None
+    memory, dropped, dropped_edges = settle(memory, problem.checker)
     memory = sparsify(memory)
     size = estimated_bytes(len(memory.states), len(memory.edges), problem.robot.dof)
     if size > max_bytes:  # refused before checking ahead, whose time would be lost
@@ -520,7 +522,7 @@ def keep_file(
         saved = save_roadmap(path, memory, problem, planner, max_bytes)
     except ConfigError as refused:
         return str(refused)
-    return ahead, saved
+    return ahead, replace(saved, dropped_vertices=dropped, dropped_edges=dropped_edges)
 
 
 def plan_with_file(
@@ -554,5 +556,7 @@ def plan_with_file(
             saved_vertices=saved.vertices,
             saved_edges=saved.edges,
             save_time=saved.time,
+            dropped_vertices=saved.dropped_vertices,
+            dropped_edges=saved.dropped_edges,
         )
     return result.model_copy(update={"roadmap": RoadmapReport(**report)})

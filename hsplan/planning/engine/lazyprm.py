@@ -104,9 +104,43 @@ class RoadmapMemory:
     costs: np.ndarray  #: (m,) each edge's cost (the metric, or a drive's motion)
     valid: np.ndarray  #: (m,) bool: found free at the edge resolution
     fine: np.ndarray  #: (m,) bool: confirmed at the verification resolution too
+    #: (n,) bool: vertices to check again before a path may use them (near an obstacle added
+    #: or moved since they were checked: :func:`hsplan.planning.changes.refresh`); None: none
+    suspect: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.states)
+
+    def with_edges(self, keep: np.ndarray, **arrays: np.ndarray) -> RoadmapMemory:
+        """This roadmap with only the edges ``keep`` (a mask or indices) and, optionally,
+        new edge flags (``valid``, ``fine``: over the kept edges)."""
+        valid = arrays.get("valid", np.asarray(self.valid)[keep])
+        fine = arrays.get("fine", np.asarray(self.fine)[keep]) & valid
+        return RoadmapMemory(
+            self.states,
+            np.asarray(self.edges)[keep],
+            np.asarray(self.costs)[keep],
+            valid,
+            fine,
+            self.suspect,
+        )
+
+    def without_vertices(self, drop: np.ndarray) -> RoadmapMemory:
+        """This roadmap without the vertices ``drop`` (a mask) and their edges; rows renumbered."""
+        keep_vertex = ~np.asarray(drop, dtype=bool)
+        if keep_vertex.all():
+            return self
+        edges = np.asarray(self.edges)
+        keep_edge = keep_vertex[edges[:, 0]] & keep_vertex[edges[:, 1]]
+        index = np.cumsum(keep_vertex) - 1  # old row -> new row
+        return RoadmapMemory(
+            self.states[keep_vertex],
+            index[edges[keep_edge]],
+            np.asarray(self.costs)[keep_edge],
+            np.asarray(self.valid)[keep_edge],
+            np.asarray(self.fine)[keep_edge],
+            None if self.suspect is None else self.suspect[keep_vertex],
+        )
 
 
 @dataclass
@@ -207,6 +241,10 @@ class LazyPRMStar:
         #: are, and their true costs.
         self._inflated = np.zeros(0, dtype=bool)
         self._true_costs = np.zeros(0)
+        #: Recalled vertices to check before a path uses them, and those found colliding
+        #: (their edges are removed when a path meets them; new edges to them likewise).
+        self._suspect = np.zeros(0, dtype=bool)
+        self._dead = np.zeros(0, dtype=bool)
 
     @property
     def states(self) -> np.ndarray:
@@ -330,6 +368,12 @@ class LazyPRMStar:
         valid = np.asarray(memory.valid, dtype=bool)
         edge_ids = self.roadmap.connect(high, low, np.where(valid, costs, costs * RECALL_INFLATION))
         self._inflated, self._true_costs = ~valid, costs
+        self._suspect = (
+            np.zeros(n, dtype=bool)
+            if memory.suspect is None
+            else np.asarray(memory.suspect, dtype=bool).copy()
+        )
+        self._dead = np.zeros(n, dtype=bool)
         self.roadmap.mark_valid_many(edge_ids[valid])
         self.roadmap.mark_fine_many(edge_ids[np.asarray(memory.fine, dtype=bool) & valid])
         self.sets.union_edges(high, low)
@@ -344,12 +388,15 @@ class LazyPRMStar:
         """This run's roadmap as a :class:`RoadmapMemory`."""
         self._deflate_all()
         lower, higher, alive, checked, fine, costs = self.roadmap.edge_table()
+        suspect = np.zeros(len(self.states), dtype=bool)
+        suspect[: len(self._suspect)] = self._suspect | self._dead
         return RoadmapMemory(
             self.states.copy(),
             np.column_stack([lower, higher]).astype(np.int64)[alive],
             costs[alive],
             checked[alive],
             (fine & checked)[alive],
+            suspect if suspect.any() else None,
         )
 
     def _deflate(self, edge_ids: list[int], *, tell_search: bool = True) -> None:
@@ -405,6 +452,27 @@ class LazyPRMStar:
         self.counters.edge_states += check.states_checked
         self.counters.edge_states_saved += check.states_saved
         return check.verdicts
+
+    def _settle_vertices(self, path: list[int]) -> bool:
+        """Check the recalled vertices of ``path`` that are suspect (near an obstacle added or
+        moved since they were checked); remove every edge of those that collide, and of those
+        found colliding before (new edges reach them too). Whether the path lost an edge."""
+        recalled = len(self._suspect)
+        on = [v for v in path if v < recalled and (self._suspect[v] or self._dead[v])]
+        if not on:
+            return False
+        todo = [v for v in on if self._suspect[v]]
+        if todo:
+            free = self._check_states(self.states[todo])
+            self._suspect[todo] = False
+            self._dead[np.asarray(todo)[~free]] = True
+        lost = False
+        for v in on:
+            if self._dead[v]:
+                for e in self.roadmap.incident(v):
+                    self._remove(e)
+                    lost = True
+        return lost
 
     def _settle_goal(self, edge: int) -> None:
         """After ``edge`` was found colliding, on a recalled roadmap before the first path: if
@@ -469,6 +537,8 @@ class LazyPRMStar:
             if found is None:
                 return None
             path, path_edges, cost = found
+            if (self._suspect.any() or self._dead.any()) and self._settle_vertices(path):
+                continue
             unknown = [e for e in path_edges if not roadmap.is_checked(e)]
             if unknown:
                 verdicts = self._check_edges(unknown, self.resolution)
