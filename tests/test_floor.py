@@ -66,3 +66,21 @@ def test_edges_starting_off_the_raster_are_filtered() -> None:
     direct = floor.certainly_colliding(states[4::5, :3])
     assert direct.any(), "the crate must be a certain collision somewhere on the edge"
     assert floor.blocked_edges(a[None], b[None], steps, 5)[0]
+
+
+def test_the_compiled_raster_is_the_reference() -> None:
+    """Cells inside turned boxes and cylinders: the compiled kernel and the numpy reference."""
+    from hsplan.world.floor import _inside_cells, inside_cells_reference
+
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        angle = rng.uniform(-np.pi, np.pi)
+        rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        centre = rng.uniform(-1.0, 1.0, 2)
+        half = rng.uniform(0.05, 0.8, 2)
+        radius = float(rng.uniform(0.05, 0.8))
+        box = bool(rng.integers(2))
+        args = (0, 90, 3, 80, -1.2, -1.1, 0.025, rot, centre, box, half, radius)
+        fast = _inside_cells(*args)
+        np.testing.assert_array_equal(fast, inside_cells_reference(*args))
+        assert fast.any() or not box

@@ -156,18 +156,24 @@ def _rasterise(
     i1, j1 = min(i1, lo.shape[0]), min(j1, lo.shape[1])
     if i1 <= i0 or j1 <= j0:
         return
-    ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1), indexing="ij")
-    inside = np.ones(ii.shape, dtype=bool)
     rot, centre = shape.pose[:3, :3], shape.pose[:3, 3]
-    for di in (0, 1):  # the square is inside a convex footprint iff its four corners are
-        for dj in (0, 1):
-            corner = np.stack([x0 + (ii + di) * res, y0 + (jj + dj) * res], axis=-1)
-            local = (corner - centre[:2]) @ rot[:2, :2]
-            if isinstance(shape.geometry, coal.Box):
-                half = np.asarray(shape.geometry.halfSide)[:2] - MARGIN
-                inside &= np.all(np.abs(local) < half, axis=-1)
-            else:
-                inside &= np.hypot(local[..., 0], local[..., 1]) < shape.geometry.radius - MARGIN
+    box = isinstance(shape.geometry, coal.Box)
+    half = np.asarray(shape.geometry.halfSide)[:2] - MARGIN if box else np.zeros(2)
+    radius = 0.0 if box else float(shape.geometry.radius) - MARGIN
+    inside = _inside_cells(
+        i0,
+        i1,
+        j0,
+        j1,
+        x0,
+        y0,
+        res,
+        np.ascontiguousarray(rot[:2, :2]),
+        centre[:2].copy(),
+        box,
+        half,
+        radius,
+    )
     if isinstance(shape.geometry, coal.Box):
         half_z = float(shape.geometry.halfSide[2])
     else:
@@ -177,6 +183,44 @@ def _rasterise(
     taller = inside & (top - bottom > cells_hi - cells_lo)  # keep the tallest solid column
     cells_lo[taller] = bottom
     cells_hi[taller] = top
+
+
+def inside_cells_reference(i0, i1, j0, j1, x0, y0, res, rot, centre, box, half, radius):
+    """:func:`_inside_cells` in numpy (what the tests compare the compiled one with)."""
+    ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1), indexing="ij")
+    inside = np.ones(ii.shape, dtype=bool)
+    for di in (0, 1):
+        for dj in (0, 1):
+            corner = np.stack([x0 + (ii + di) * res, y0 + (jj + dj) * res], axis=-1)
+            local = (corner - centre) @ rot
+            if box:
+                inside &= np.all(np.abs(local) < half, axis=-1)
+            else:
+                inside &= np.hypot(local[..., 0], local[..., 1]) < radius
+    return inside
+
+
+@njit(cache=True)
+def _inside_cells(i0, i1, j0, j1, x0, y0, res, rot, centre, box, half, radius):
+    """Which cells [i0, i1) x [j0, j1) lie inside an upright box (``half``: half extents) or
+    cylinder (``radius``) footprint centred on ``centre``, turned by ``rot`` (2x2): a square is
+    inside a convex footprint iff its four corners are."""
+    inside = np.ones((i1 - i0, j1 - j0), dtype=np.bool_)
+    for i in range(i0, i1):
+        for j in range(j0, j1):
+            for di in range(2):
+                for dj in range(2):
+                    px = x0 + (i + di) * res - centre[0]
+                    py = y0 + (j + dj) * res - centre[1]
+                    lx = px * rot[0, 0] + py * rot[1, 0]  # (p - c) @ rot
+                    ly = px * rot[0, 1] + py * rot[1, 1]
+                    if box:
+                        ok = abs(lx) < half[0] and abs(ly) < half[1]
+                    else:
+                        ok = np.hypot(lx, ly) < radius
+                    if not ok:
+                        inside[i - i0, j - j0] = False
+    return inside
 
 
 @njit(cache=True)
@@ -257,3 +301,5 @@ def warm_up() -> None:
     a = np.zeros((1, 4))
     b = np.array([[0.3, 0.3, 0.5, 0.0]])
     floor.blocked_edges(a, b, np.array([6]), 1)
+    _inside_cells(0, 1, 0, 1, 0.0, 0.0, 0.1, np.eye(2), np.zeros(2), True, np.ones(2), 0.0)
+    _inside_cells(0, 1, 0, 1, 0.0, 0.0, 0.1, np.eye(2), np.zeros(2), False, np.ones(2), 1.0)
