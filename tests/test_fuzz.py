@@ -584,12 +584,9 @@ def test_damaged_roadmap_files(data: st.DataObject, workdir: Path, roadmap_file:
             arrays.pop(name, None)
         else:
             arrays[name] = data.draw(ODD_ARRAYS)
-        with path.open("wb") as out:
-            np.savez(out, **arrays)
+        _write_arrays(path, arrays)
     TRIED["roadmap files"] += 1
-    args = ["plan", "p1_table", "--max-samples", "30", "--quiet", "--no-trajectory", "--raw"]
-    result = runner.invoke(app, [*args, "--roadmap", str(path), "--out", str(workdir / "rm.json")])
-    _check(result, str(path))
+    _plan_from_roadmap(path, workdir)
 
 
 #: Changes to a roadmap file's guard: (path of keys into the header, new value); a value
@@ -641,11 +638,20 @@ def test_mutated_roadmap_guards(
             node[keys[-1]] = value
     arrays["header"] = np.array(json.dumps(header))
     path = workdir / "guarded.npz"
+    _write_arrays(path, arrays)
+    TRIED["roadmap guards"] += 1
+    _plan_from_roadmap(path, workdir)
+
+
+def _write_arrays(path: Path, arrays: dict[str, np.ndarray]) -> None:
     with path.open("wb") as out:
         np.savez(out, **arrays)
-    TRIED["roadmap guards"] += 1
+
+
+def _plan_from_roadmap(path: Path, workdir: Path) -> None:
+    """``plan p1_table --roadmap path``: planned from, or refused naming the file."""
     args = ["plan", "p1_table", "--max-samples", "30", "--quiet", "--no-trajectory", "--raw"]
-    result = runner.invoke(app, [*args, "--roadmap", str(path), "--out", str(workdir / "rg.json")])
+    result = runner.invoke(app, [*args, "--roadmap", str(path), "--out", str(workdir / "rm.json")])
     _check(result, str(path))
 
 

@@ -16,7 +16,8 @@ removed, and :func:`refresh` makes the roadmap true in the new world:
   whatever the arm does), and along an edge inside the sphere swept along the edge; so a
   vertex whose sphere misses every new box, and an edge whose swept sphere does (the chord
   between its end points' sphere centres, widened by the radius and twice the centre's
-  offset from the base axis), are as free as they were checked. The test is on the floor plane, conservative in height.
+  offset from the base axis), are as free as they were checked. The test is on the floor
+  plane, conservative in height.
 - The vertices near a new box become *suspect* and the edges near one unchecked again: the
   lazy search checks a suspect vertex when a path first uses it (removing every edge of one
   that collides, as it removes a colliding edge), and an unchecked edge likewise. So a warm
@@ -32,7 +33,7 @@ the result's ``roadmap`` record holds it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -169,6 +170,7 @@ class Refreshed:
     time: float = 0.0  #: [s]
 
     def as_dict(self) -> dict[str, Any]:
+        """The fields of :class:`~hsplan.planning.result.RoadmapReport` it fills."""
         return {
             "added": list(self.change.added),
             "moved": list(self.change.moved),
@@ -178,7 +180,6 @@ class Refreshed:
             "suspect_vertices": self.suspect_vertices,
             "unchecked_again": self.unchecked_again,
             "kept_checked": self.kept_checked,
-            "time": self.time,
         }
 
 
@@ -204,8 +205,6 @@ def refresh(
     :class:`~hsplan.errors.ConfigError` starting with ``what`` if more than half the roadmap
     is near them (the world is mostly different)."""
     from time import perf_counter
-
-    from hsplan.planning.engine.lazyprm import RoadmapMemory
 
     started = perf_counter()
     states, edges = memory.states, memory.edges
@@ -242,13 +241,11 @@ def refresh(
     suspect: np.ndarray = near_vertex.copy()
     if memory.suspect is not None:
         suspect |= np.asarray(memory.suspect, dtype=bool)
-    refreshed = RoadmapMemory(
-        states,
-        edges,
-        np.asarray(memory.costs),
-        valid,
-        np.asarray(memory.fine, dtype=bool) & valid,
-        suspect if suspect.any() else None,
+    refreshed = replace(
+        memory,
+        valid=valid,
+        fine=np.asarray(memory.fine, dtype=bool) & valid,
+        suspect=suspect if suspect.any() else None,
     )
     was_valid = np.asarray(memory.valid, dtype=bool)
     report = Refreshed(
@@ -376,15 +373,10 @@ def shape_change(old: list[Shape], new: list[Shape]) -> tuple[WorldChange, np.nd
 def settle(memory: RoadmapMemory, checker: CollisionChecker) -> tuple[RoadmapMemory, int, int]:
     """``memory`` with its suspect vertices checked: the colliding ones dropped with their
     edges, the others no longer suspect; and how many vertices and edges were dropped."""
-    from hsplan.planning.engine.lazyprm import RoadmapMemory
-
     if memory.suspect is None or not np.asarray(memory.suspect).any():
         return memory, 0, 0
     suspect = np.flatnonzero(memory.suspect)
     drop = np.zeros(len(memory.states), dtype=bool)
     drop[suspect[~checker.are_free(memory.states[suspect])]] = True
-    plain = RoadmapMemory(
-        memory.states, memory.edges, memory.costs, memory.valid, memory.fine, None
-    )
-    kept = plain.without_vertices(drop)
+    kept = replace(memory, suspect=None).without_vertices(drop)
     return kept, int(drop.sum()), len(memory.edges) - len(kept.edges)

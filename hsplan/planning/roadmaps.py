@@ -20,8 +20,9 @@ The file is a NumPy ``.npz`` archive (uncompressed, no pickles) of five arrays a
 
 A file of another robot or engine configuration is refused, naming what differs; one whose
 world differs by a few obstacles is used after :func:`hsplan.planning.changes.refresh` (near
-what was added or moved: vertices checked again, edges unchecked again); a mostly different
-world, a damaged file or one larger than the cap is refused with what is wrong.
+what was added or moved: vertices suspect, checked when a path uses them, and edges unchecked
+again); a mostly different world, a damaged file or one larger than the cap is refused with
+what is wrong.
 
 Before a save, :func:`check_ahead` checks edges a next query is likely to use (off the
 planning clock, ``--roadmap-check``).
@@ -46,7 +47,15 @@ from hsplan.errors import ConfigError
 from hsplan.io import is_file, not_a_file, write_atomic
 from hsplan.limits import MAX_ROADMAP_BYTES, MAX_ROADMAP_VERTICES
 from hsplan.planning.base import EngineParams, Planner
-from hsplan.planning.changes import Refreshed, compare, new_boxes, refresh, settle, world_guard
+from hsplan.planning.changes import (
+    Refreshed,
+    WorldChange,
+    compare,
+    new_boxes,
+    refresh,
+    settle,
+    world_guard,
+)
 from hsplan.planning.engine.lazyprm import RoadmapMemory
 from hsplan.planning.engine.parts import k_rrg_default
 from hsplan.planning.result import PlanResult, RoadmapReport
@@ -117,8 +126,9 @@ def save_roadmap(
         "valid": int(np.asarray(memory.valid).sum()),
         "fine": int(np.asarray(memory.fine).sum()),
     }
-    if estimated_bytes(len(memory.states), len(edges), problem.robot.dof) > max_bytes:
-        raise ConfigError(_too_large(path, memory, max_bytes))  # before building it
+    size = estimated_bytes(len(memory.states), len(edges), problem.robot.dof)
+    if size > max_bytes:
+        raise ConfigError(_too_large(path, memory, size, max_bytes))  # before building it
     buffer = io.BytesIO()
     np.savez(  # not compressed: 30x faster to write (1.1 s against 0.04 s for 24k vertices)
         buffer,
@@ -131,14 +141,13 @@ def save_roadmap(
     )
     data = buffer.getvalue()
     if len(data) > max_bytes:  # the header too (a digest per obstacle)
-        raise ConfigError(_too_large(path, memory, max_bytes))
+        raise ConfigError(_too_large(path, memory, len(data), max_bytes))
     written = write_atomic(path, data)
     return Saved(written, len(data), len(memory.states), len(edges), perf_counter() - started)
 
 
-def _too_large(path: Path, memory: RoadmapMemory, max_bytes: int) -> str:
+def _too_large(path: Path, memory: RoadmapMemory, size: int, max_bytes: int) -> str:
     n, m = len(memory.states), len(memory.edges)
-    size = estimated_bytes(n, m, np.asarray(memory.states).reshape(n, -1).shape[1])
     return (
         f"--roadmap {path}: the roadmap ({n} vertices, {m} edges) would take "
         f"{size / 2**20:.1f} MiB, more than the cap of {max_bytes / 2**20:.1f} MiB "
@@ -214,16 +223,9 @@ def roadmap_info(path: Path, problem: Problem | None = None) -> dict[str, Any]:
         "guard": found,
     }
     if problem is not None:
-        world = world_guard(problem)
+        expected = {"robot": problem.robot.digest(), "world": world_guard(problem)}
         try:
-            if found.get("robot") != problem.robot.digest():
-                raise ConfigError(f"{option}: made for another robot (its config, URDF or SRDF)")
-            if header.get("joint_names") != list(problem.robot.joint_names):
-                raise ConfigError(f"{option}: the roadmap's joints are not the robot's")
-            found_world = found.get("world")
-            if not isinstance(found_world, dict):
-                raise ConfigError(f"{option}: the roadmap file has no guard")
-            change = compare(found_world, world, option)
+            change = _check_guard(header, expected, problem, option)
             info["changes"] = {
                 "added": list(change.added),
                 "moved": list(change.moved),
@@ -265,11 +267,14 @@ def _header(value: np.ndarray, option: str) -> dict[str, Any]:
 
 def _check_guard(
     header: dict[str, Any], expected: dict[str, Any], problem: Problem, option: str
-) -> Any:
+) -> WorldChange:
+    """What changed in the world since the roadmap's, after its robot, joints and engine
+    (those of ``expected``: without ``engine``, not checked) are found the same; a
+    :class:`~hsplan.errors.ConfigError` naming what differs otherwise."""
     found = header.get("guard")
     if not isinstance(found, dict) or not isinstance(found.get("world"), dict):
         raise ConfigError(f"{option}: the roadmap file has no guard")
-    differ = [k for k in ("robot", "engine") if found.get(k) != expected[k]]
+    differ = [k for k in ("robot", "engine") if k in expected and found.get(k) != expected[k]]
     if differ:
         what = {
             "robot": "the robot (its config, URDF or SRDF)",
@@ -511,7 +516,7 @@ def keep_file(
     memory = sparsify(memory)
     size = estimated_bytes(len(memory.states), len(memory.edges), problem.robot.dof)
     if size > max_bytes:  # refused before checking ahead, whose time would be lost
-        return _too_large(path, memory, max_bytes)
+        return _too_large(path, memory, size, max_bytes)
     if check is None:
         check = min(CHECK_SHARE * result.counters.time_total, MAX_CHECK_TIME)
     roots = [problem.start]
@@ -541,7 +546,6 @@ def plan_with_file(
     report: dict[str, Any] = {"file": str(path), "recalled": loaded is not None}
     if loaded is not None:
         report.update(loaded.refreshed.as_dict())
-        del report["time"]
         report.update(read_bytes=loaded.bytes, read_time=loaded.time)
     kept = keep_file(path, result, problem, planner, check, max_bytes)
     if isinstance(kept, str):

@@ -111,17 +111,19 @@ class RoadmapMemory:
     def __len__(self) -> int:
         return len(self.states)
 
-    def with_edges(self, keep: np.ndarray, **arrays: np.ndarray) -> RoadmapMemory:
+    def with_edges(
+        self, keep: np.ndarray, valid: np.ndarray | None = None, fine: np.ndarray | None = None
+    ) -> RoadmapMemory:
         """This roadmap with only the edges ``keep`` (a mask or indices) and, optionally,
-        new edge flags (``valid``, ``fine``: over the kept edges)."""
-        valid = arrays.get("valid", np.asarray(self.valid)[keep])
-        fine = arrays.get("fine", np.asarray(self.fine)[keep]) & valid
+        new edge flags over the kept edges (``fine`` only where ``valid``)."""
+        valid = np.asarray(self.valid)[keep] if valid is None else valid
+        fine = np.asarray(self.fine)[keep] if fine is None else fine
         return RoadmapMemory(
             self.states,
             np.asarray(self.edges)[keep],
             np.asarray(self.costs)[keep],
             valid,
-            fine,
+            fine & valid,
             self.suspect,
         )
 
@@ -399,7 +401,7 @@ class LazyPRMStar:
             suspect if suspect.any() else None,
         )
 
-    def _deflate(self, edge_ids: list[int], *, tell_search: bool = True) -> None:
+    def _deflate(self, edge_ids: list[int]) -> None:
         """Give recalled edges back their true cost (checked, or a path found)."""
         ids = np.asarray(edge_ids, dtype=np.int64)
         ids = ids[ids < len(self._inflated)]
@@ -408,7 +410,7 @@ class LazyPRMStar:
             return
         self._inflated[known] = False
         self.roadmap.set_costs(known, self._true_costs[known])
-        if self.incremental and tell_search:  # a cost that fell: as an edge added
+        if self.incremental:  # a cost that fell: as an edge added
             self.lpa.edges_added(known)
 
     def _deflate_all(self) -> None:
