@@ -119,6 +119,21 @@ def test_fast_path_counts_its_work(p3: Problem) -> None:
     assert 0 < checker.stats.exact_pairs < 0.05 * checker.pair_count * 600
 
 
+
+def test_warm_up_checks_nothing(p3: Problem) -> None:
+    """The checker's warm-up (before every planner's clock) loads its kernels only: no
+    counts, no remembered arm, the same answers after it."""
+    checker = p3.checker
+    qs = _configs(p3.lower, p3.upper, 64, seed=5)
+    before = checker.are_free(qs)
+    checker.stats.reset()
+    arms = list(checker._known_arms)
+    checker.warm_up()
+    assert checker.stats.states == 0 and checker.stats.exact_pairs == 0
+    assert checker._known_arms == arms
+    assert np.array_equal(checker.are_free(qs), before)
+
+
 # --- report --------------------------------------------------------------------------------------
 
 

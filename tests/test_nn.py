@@ -183,3 +183,31 @@ def test_split_query_is_two_queries_in_one(leafsize: int, radius: float) -> None
                         dist[q_row][: len(order)], d[order], rtol=0, atol=1e-12
                     )
                     assert np.isinf(dist[q_row][len(order) :]).all()
+
+
+def test_deferred_points_answer_the_same_and_get_their_tree() -> None:
+    """A recalled roadmap's points (``defer``) are scanned until DEFERRED_POINTS more arrive,
+    with the same answers as a tree; the next batch builds it."""
+    from hsplan.planning.engine.nn import DEFERRED_POINTS
+
+    rng = np.random.default_rng(3)
+    weights = np.array([1.0, 1.0, 0.97, 0.5])
+    wraps = np.array([False, False, True, True])
+    recalled = rng.uniform(-3, 3, (3000, 4))
+    deferred = NearestNeighbors(weights, wraps)
+    eager = NearestNeighbors(weights, wraps)
+    deferred.add(recalled, defer=True)
+    eager.add(recalled)
+    assert deferred.rebuilds == 0 and eager.rebuilds == 1
+    for _ in range(DEFERRED_POINTS - 1):  # a start and goals, one at a time
+        q = rng.uniform(-3, 3, (1, 4))
+        deferred.add(q)
+        eager.add(q)
+        for nn in (deferred, eager):
+            assert len(nn) == len(eager)
+        a, da = deferred.k_nearest(q, 20)
+        b, db = eager.k_nearest(q, 20)
+        assert np.array_equal(a, b) and np.array_equal(da, db)
+    assert deferred.rebuilds == 0
+    deferred.add(rng.uniform(-3, 3, (32, 4)))  # the first batch of samples
+    assert deferred.rebuilds == 1

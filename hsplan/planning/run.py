@@ -28,6 +28,7 @@ def run_planner(
     """``instance`` on ``problem`` (one target), its path re-checked, simplified and
     re-checked again (:func:`hsplan.planning.plan`)."""
     name = instance.name
+    problem.checker.warm_up()  # before any planner's clock: the same for every planner
     with stop_on_signals():  # one Ctrl-C stops every stage of the planner
         result = instance.solve(problem, budget, seed, observer)
     result = result.model_copy(update=provenance(problem))

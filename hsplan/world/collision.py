@@ -377,6 +377,36 @@ class CollisionChecker:
                 self_free &= ~rows
         return known, self_free
 
+    def warm_up(self) -> None:
+        """Load the batch filter's compiled kernels (from numba's cache: some 0.02 s, once per
+        process) on a made-up batch, so that a planner's first batch check does not pay for
+        it: :func:`hsplan.planning.run.run_planner` calls this before any planner's clock
+        starts, as the planners load the engine's kernels. Checks nothing: no counts, no
+        remembered arm."""
+        q = np.concatenate([np.zeros(3), np.clip(0.0, self.robot.arm_lower, self.robot.arm_upper)])
+        centers = self._coarse.world(self.robot.joint_placements(np.repeat(q[None], 2, axis=0)))
+        if len(self._self_pairs):
+            self_spheres.suspects(
+                centers,
+                self._self_a,
+                self._self_b,
+                self._self_reach,
+                self._self_starts,
+                self._self_pairs,
+            )
+        if self.field.count:
+            one = np.zeros(1, dtype=np.int64)
+            obstacle_spheres.suspects(
+                centers,
+                self._coarse.radius,
+                self._coarse.segment_starts,
+                one,
+                one,
+                self._field_arrays,
+                self._obstacle_pair_stored,
+            )
+        suspect_order.by_state(np.zeros(1, dtype=np.int64), np.zeros(1), 2)
+
     def is_free(self, q: np.ndarray) -> bool:
         """Whether one configuration is collision-free (fast path, same answer as exact)."""
         start = perf_counter()

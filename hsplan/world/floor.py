@@ -298,6 +298,7 @@ def warm_up() -> None:
     clear = np.full((4, 4), 0.1)
     floor = SolidFloor(0.0, 0.0, 0.1, lo, hi, np.array([[0.05, 0.0, 0.1]]), clear)
     floor.certainly_colliding(np.array([[0.15, 0.15, 0.0]]))
+    distance_to_solid(np.eye(2, dtype=bool))
     a = np.zeros((1, 4))
     b = np.array([[0.3, 0.3, 0.5, 0.0]])
     floor.blocked_edges(a, b, np.array([6]), 1)

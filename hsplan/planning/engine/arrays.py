@@ -19,7 +19,9 @@ class GrowingArray:
         rows = np.atleast_2d(rows)
         needed = self._size + len(rows)
         if needed > len(self._data):
-            grown = np.empty((max(needed, 2 * len(self._data)), self._data.shape[1]))
+            # A quarter spare, as the roadmap's edge arrays: a recalled roadmap arrives at once.
+            capacity = max(needed + needed // 4, 2 * len(self._data))
+            grown = np.empty((capacity, self._data.shape[1]))
             grown[: self._size] = self._data[: self._size]
             self._data = grown
         self._data[self._size : needed] = rows

@@ -57,7 +57,9 @@ class Roadmap:
         count = len(high)
         needed = self._edges + count
         if needed > len(self._cost):
-            capacity = max(needed, 2 * len(self._cost), 1024)
+            # A quarter spare: a recalled roadmap's edges arrive in one call, and the start's
+            # and goals' next would otherwise copy them all again.
+            capacity = max(needed + needed // 4, 2 * len(self._cost), 1024)
             self._to = _grown(self._to, 2 * capacity)
             self._following = _grown(self._following, 2 * capacity)
             self._cost = _grown(self._cost, capacity)

@@ -22,6 +22,12 @@ from hsplan.planning.engine.arrays import GrowingArray
 
 #: The tail may hold this many times sqrt(n) points before the tree is rebuilt.
 TAIL_PER_ROOT = 4.0
+#: Points added with ``defer`` (a recalled roadmap's, which come with their edges and need no
+#: query) wait for the tree until this many more points are added: a warm run's start and
+#: goals, each one query, scan them by brute force (under a millisecond at 30,000 points)
+#: instead of paying for the tree (0.02 s at 30,000, 0.08 s at 115,000) before a first path
+#: that the recalled roadmap may already hold; the first batch of samples builds it.
+DEFERRED_POINTS = 16
 
 
 @cache
@@ -49,6 +55,7 @@ class NearestNeighbors:
         self.weights = np.asarray(weights, dtype=float)
         self.wraps = np.asarray(wraps, dtype=bool)
         self.period = np.where(self.wraps, 2.0 * np.pi * self.weights, 0.0)
+        self._periodic = np.flatnonzero(self.wraps).tolist()
         # The kernel's convention: an infinite period is no period.
         self._kernel_period = np.where(self.wraps, self.period, np.inf)
         self.buffer = buffer
@@ -56,6 +63,7 @@ class NearestNeighbors:
         self._store = GrowingArray(len(weights))
         self._tree: tuple[np.ndarray, ...] = kdtree.empty(len(weights))
         self._tree_size = 0
+        self._deferred = 0  #: points still to add before deferred ones get their tree
         self.rebuilds = 0
 
     def __len__(self) -> int:
@@ -64,11 +72,24 @@ class NearestNeighbors:
     def embed(self, qs: np.ndarray) -> np.ndarray:
         """Scaled coordinates; periodic axes mapped into [0, period)."""
         y = np.atleast_2d(np.asarray(qs, dtype=float)) * self.weights
-        return np.where(self.wraps, np.mod(y, np.where(self.wraps, self.period, 1.0)), y)
+        # Column by column, the periodic ones only: a whole-array mod costs 7 ms at 30,000
+        # configurations of ten entries, these 2.5 ms (the same values).
+        for j in self._periodic:
+            np.mod(y[:, j], self.period[j], out=y[:, j])
+        return y
 
-    def add(self, qs: np.ndarray) -> None:
-        """Append configurations (N, dof); their indices follow the existing ones."""
+    def add(self, qs: np.ndarray, *, defer: bool = False) -> None:
+        """Append configurations (N, dof); their indices follow the existing ones. With
+        ``defer``, the tree waits for :data:`DEFERRED_POINTS` more points (queries scan these
+        until then: the answers are the same)."""
         self._store.extend(self.embed(qs))
+        if defer:
+            self._deferred = DEFERRED_POINTS
+            return
+        if self._deferred > 0:
+            self._deferred -= len(qs)
+            if self._deferred > 0:
+                return
         tail = len(self._store) - self._tree_size
         if tail >= max(self.buffer, TAIL_PER_ROOT * np.sqrt(len(self._store))):
             self._tree = kdtree.build(self._store.view(), self.leafsize)

@@ -110,7 +110,7 @@ class KNearestConnector:
         self.radius = np.inf if max_edge is None else float(max_edge)
 
     def register(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> None:
-        self.nn.add(states)
+        self.nn.add(states, defer=True)
 
     def add(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> list[np.ndarray]:
         self.nn.add(states)

@@ -176,6 +176,12 @@ class RegionConnector:
         self._manipulation[: self.count] = np.asarray(tags)[: self.count] == TAG_MANIPULATION
 
     def register(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> None:
+        self._tag(states, tags, first_index, defer=True)
+
+    def _tag(
+        self, states: np.ndarray, tags: np.ndarray, first_index: int, *, defer: bool = False
+    ) -> None:
+        """Store new vertices and their regions (``defer``: see :meth:`NearestNeighbors.add`)."""
         if first_index != self.count:
             raise ValueError(f"vertices must be added in order: {first_index} != {self.count}")
         needed = self.count + len(states)
@@ -184,11 +190,11 @@ class RegionConnector:
             grown[: self.count] = self._manipulation[: self.count]
             self._manipulation = grown
         self._manipulation[self.count : needed] = np.asarray(tags) == TAG_MANIPULATION
-        self.nn.add(states)
+        self.nn.add(states, defer=defer)
         self.count = needed
 
     def add(self, states: np.ndarray, tags: np.ndarray, first_index: int) -> list[np.ndarray]:
-        self.register(states, tags, first_index)
+        self._tag(states, tags, first_index)
         m_rows = np.asarray(tags) == TAG_MANIPULATION
         k = k_for(self.count, self.k_rrg)
         out: list[np.ndarray] = [np.zeros(0, dtype=np.int64)] * len(states)
