@@ -119,7 +119,6 @@ def test_fast_path_counts_its_work(p3: Problem) -> None:
     assert 0 < checker.stats.exact_pairs < 0.05 * checker.pair_count * 600
 
 
-
 def test_warm_up_checks_nothing(p3: Problem) -> None:
     """The checker's warm-up (before every planner's clock) loads its kernels only: no
     counts, no remembered arm, the same answers after it."""
