@@ -83,6 +83,9 @@ class Counters(Record):
     edges_rejected: int = 0  #: candidate edges the edge filter found certainly colliding
     edge_states: int = 0  #: interior edge states collision-checked
     edge_states_saved: int = 0  #: interior states of invalid edges skipped by early exit
+    #: interior edge states a clearance certificate proved free, not checked
+    #: (:mod:`hsplan.world.motion_certificates`)
+    edge_states_certified: int = 0
     searches: int = 0  #: graph searches run
     expansions: int = 0  #: vertices expanded by graph search
     goals: int = 0  #: goal configurations in the roadmap

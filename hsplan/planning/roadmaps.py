@@ -388,6 +388,7 @@ def check_ahead(
     n = len(states)
     keep = np.ones(len(edges), dtype=bool)
     drive = problem.robot.drive
+    certifier = problem.checker.certifier
     found = {"valid": 0, "invalid": 0}
 
     def check(ids: np.ndarray, resolution: float) -> np.ndarray:
@@ -400,6 +401,7 @@ def check_ahead(
             problem.weights,
             problem.wraps,
             drive=None if drive.straight else drive,
+            certify=None if certifier is None else certifier.free_segments,
         ).verdicts
         free = verdicts == VALID
         keep[ids[~free]] = False

@@ -53,6 +53,7 @@ from hsplan.world.attached import HeldBody
 from hsplan.world.bodies import BodySpheres, transform_points
 from hsplan.world.certify import certify_box
 from hsplan.world.floor import SolidFloor, base_points
+from hsplan.world.motion_certificates import Certifier
 from hsplan.world.shapes import ReachGrid, Shape, ShapeField
 from hsplan.world.spheres import cover_geometry, merge_spheres
 
@@ -301,6 +302,13 @@ class CollisionChecker:
         ]
         return SolidFloor.build(self.shapes, base_points(rigid))
 
+    @functools.cached_property
+    def certifier(self) -> Certifier | None:
+        """Certificates of motion segments free of collision (:mod:`hsplan.world.motion_certificates`),
+        for edge checks to skip the states they prove free; None with a path constraint,
+        which a clearance says nothing of."""
+        return None if self.constraint is not None else Certifier(self)
+
     @property
     def reach_center(self) -> np.ndarray:
         """Centre (3,) of the reach sphere in the base frame [m] (see :attr:`reach_radius`)."""
@@ -381,8 +389,9 @@ class CollisionChecker:
         """Load the batch filter's compiled kernels (from numba's cache: some 0.02 s, once per
         process) on a made-up batch, so that a planner's first batch check does not pay for
         it: :func:`hsplan.planning.run.run_planner` calls this before any planner's clock
-        starts, as the planners load the engine's kernels. Checks nothing: no counts, no
-        remembered arm."""
+        starts, as the planners load the engine's kernels; the edge checks' certificates
+        (:attr:`certifier`, a floor lookup of their own) are built here too. Checks nothing:
+        no counts, no remembered arm."""
         q = np.concatenate([np.zeros(3), np.clip(0.0, self.robot.arm_lower, self.robot.arm_upper)])
         centers = self._coarse.world(self.robot.joint_placements(np.repeat(q[None], 2, axis=0)))
         if len(self._self_pairs):
@@ -406,6 +415,8 @@ class CollisionChecker:
                 self._obstacle_pair_stored,
             )
         suspect_order.by_state(np.zeros(1, dtype=np.int64), np.zeros(1), 2)
+        if self.certifier is not None:  # built here, and its kernel loaded
+            self.certifier.clearances(np.repeat(q[None], 2, axis=0))
 
     def is_free(self, q: np.ndarray) -> bool:
         """Whether one configuration is collision-free (fast path, same answer as exact)."""
@@ -880,6 +891,7 @@ class CollisionChecker:
             float(translation[1]),
         )
         height = float(center[2] + translation[2])
+        self._reach_height = height
         return ReachGrid(self.field, height, self._reach_radius)
 
     def _build_single_layout(self) -> None:

@@ -40,6 +40,8 @@ class EdgeCheck:
     verdicts: np.ndarray  #: (n,) VALID, INVALID or UNKNOWN (abandoned by ``abort``)
     states_checked: int  #: interior states collision-checked
     states_saved: int  #: interior states of the invalid edges left unchecked by early exit
+    #: interior states a clearance certificate proved free (not checked; ``certify``)
+    states_certified: int = 0
 
 
 def interior_counts(
@@ -87,6 +89,8 @@ def check_edges(
     *,
     abort: bool = False,
     drive: Drive | None = None,
+    certify: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    stride: int = 4,
 ) -> EdgeCheck:
     """Check the edges ``a[i] -> b[i]`` (n, dof) at ``resolution`` (metric units), in
     bisection order, each edge stopping at its first colliding state.
@@ -94,6 +98,12 @@ def check_edges(
     The end points are not checked (roadmap vertices are checked when they are added). With
     a ``drive`` that does not move straight (a differential base), an edge is that drive's
     motion, its states spaced along the motion's cost.
+
+    ``certify(u, v)`` (straight edges only) says which straight motions ``u[i] -> v[i]`` are
+    free at every state (:meth:`hsplan.world.motion_certificates.Certifier.free_segments`):
+    each edge is cut at every ``stride``-th state, and the states of a certified piece (its
+    ends included) are not checked. A certificate proves a state free, so the verdicts are
+    those of the full check.
     """
     a = np.atleast_2d(np.asarray(a, dtype=float))
     b = np.atleast_2d(np.asarray(b, dtype=float))
@@ -110,11 +120,21 @@ def check_edges(
     inv_steps = 1.0 / steps
     alive = np.ones(n, dtype=bool)  # not yet found invalid
     checked = np.zeros(n, dtype=np.int64)
+    covered = None
+    if certify is not None and pieces is None:
+        covered, first_piece = _certified(certify, a, delta, steps, inv_steps, stride)
+        # What a certificate proves free counts as checked (the verdicts need no more).
+        certified = _covered_interior(covered, first_piece, steps, stride)
+        checked += certified
+    else:
+        certified = np.zeros(n, dtype=np.int64)
     total = 0
     depth = levels(steps)
     for level in range(1, depth + 1):
         owner, index = bisection_level(steps, level)
         keep = alive[owner]
+        if covered is not None:
+            keep &= ~_is_covered(covered, first_piece, owner, index, steps, stride)
         owner, index = owner[keep], index[keep]
         if len(owner) == 0:
             continue
@@ -141,4 +161,59 @@ def check_edges(
         pending = alive & (checked < steps - 1)
         verdicts[pending] = UNKNOWN
     saved = int(((steps - 1) - checked)[~alive].sum())
-    return EdgeCheck(verdicts, total, saved)
+    return EdgeCheck(verdicts, total, saved, int(certified.sum()))
+
+
+def _certified(
+    certify: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    a: np.ndarray,
+    delta: np.ndarray,
+    steps: np.ndarray,
+    inv_steps: np.ndarray,
+    stride: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Which pieces of the edges a certificate proves free: a flat (pieces,) mask, piece
+    ``k`` of edge ``e`` (states ``k * stride`` to ``min((k + 1) * stride, m)``) at
+    ``first_piece[e] + k``; and ``first_piece`` (n,)."""
+    pieces = -(-steps // stride)
+    first_piece = np.cumsum(pieces) - pieces
+    owner = np.repeat(np.arange(len(steps)), pieces)
+    k = np.arange(int(pieces.sum())) - first_piece[owner]
+    lo = k * stride
+    hi = np.minimum(lo + stride, steps[owner])
+    # The states the check would visit there (edge_points' arithmetic), not wrapped: v - u
+    # is then the piece's motion, whichever way round the edge goes.
+    u = a[owner] + (lo * inv_steps[owner])[:, None] * delta[owner]
+    v = a[owner] + (hi * inv_steps[owner])[:, None] * delta[owner]
+    return np.asarray(certify(u, v), dtype=bool), first_piece
+
+
+def _is_covered(
+    covered: np.ndarray,
+    first_piece: np.ndarray,
+    owner: np.ndarray,
+    index: np.ndarray,
+    steps: np.ndarray,
+    stride: int,
+) -> np.ndarray:
+    """Whether interior state ``index`` of edge ``owner`` lies in a certified piece (a cut
+    state: either piece it ends)."""
+    k = index // stride
+    pieces = -(-steps[owner] // stride)
+    inside = covered[first_piece[owner] + np.minimum(k, pieces - 1)]
+    at_cut = (index % stride == 0) & (k > 0)
+    before = covered[first_piece[owner] + np.maximum(k - 1, 0)]
+    return inside | (at_cut & before)
+
+
+def _covered_interior(
+    covered: np.ndarray, first_piece: np.ndarray, steps: np.ndarray, stride: int
+) -> np.ndarray:
+    """Interior states (n,) of each edge a certificate proved free."""
+    owner = np.repeat(np.arange(len(steps)), steps - 1)
+    if not len(owner):
+        return np.zeros(len(steps), dtype=np.int64)
+    first = np.cumsum(steps - 1) - (steps - 1)
+    index = np.arange(len(owner)) - first[owner] + 1
+    hit = _is_covered(covered, first_piece, owner, index, steps, stride)
+    return np.bincount(owner[hit], minlength=len(steps)).astype(np.int64)

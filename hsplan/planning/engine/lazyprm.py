@@ -194,6 +194,10 @@ class LazyPRMStar:
         self.start_tag = start_tag
         self.goal_tag = goal_tag
         self.checker = checker
+        #: Certificates of edge pieces free of collision, where the checker gives them
+        #: (:mod:`hsplan.world.motion_certificates`): the states they prove free go unchecked.
+        certifier = getattr(checker, "certifier", None)
+        self._certify = certifier.free_segments if certifier is not None else None
         #: How the base moves between vertices (None: straight, a holonomic base). Edges cost
         #: and are checked as that motion; the heuristic stays Eq. 3, a lower bound of it.
         self.drive = drive if drive is not None and not drive.straight else None
@@ -438,7 +442,7 @@ class LazyPRMStar:
         each edge decided)."""
         self.counters.edge_checks += len(edge_ids)
         ends = np.array([self.roadmap.endpoints(e) for e in edge_ids], dtype=np.int64)
-        before = self.checker.stats.time
+        start = perf_counter()  # the checks and the certificates alike
         check = edges.check_edges(
             self.checker.are_free,
             self.states[ends[:, 0]],
@@ -448,11 +452,13 @@ class LazyPRMStar:
             self.wraps,
             abort=abort,
             drive=self.drive,
+            certify=self._certify,
         )
-        self.counters.time_collision += self.checker.stats.time - before
+        self.counters.time_collision += perf_counter() - start
         self.counters.state_checks += check.states_checked
         self.counters.edge_states += check.states_checked
         self.counters.edge_states_saved += check.states_saved
+        self.counters.edge_states_certified += check.states_certified
         return check.verdicts
 
     def _settle_vertices(self, path: list[int]) -> bool:

@@ -338,6 +338,8 @@ class _OMPLRun:
         params = planner.params
         assert isinstance(params, OMPLParams)
         self.params = params
+        certifier = problem.checker.certifier
+        self._certify = certifier.free_segments if certifier is not None else None
         self.started = perf_counter()
         self.deadline = self.started + budget.time if budget.time is not None else math.inf
         self.cap = budget.max_samples if budget.max_samples is not None else math.inf
@@ -428,6 +430,7 @@ class _OMPLRun:
                 self.space.weights,
                 np.zeros(self.space.dof, dtype=bool),
                 abort=True,
+                certify=self._certify,  # the same checker as hsplan's planners
             )
             c.state_checks += check.states_checked
             c.edge_states += check.states_checked
