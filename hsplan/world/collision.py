@@ -307,7 +307,16 @@ class CollisionChecker:
         """Certificates of motion segments free of collision (:mod:`hsplan.world.motion_certificates`),
         for edge checks to skip the states they prove free; None with a path constraint,
         which a clearance says nothing of."""
-        return None if self.constraint is not None else Certifier(self)
+        if self.constraint is not None:
+            return None
+        return Certifier(
+            self.robot,
+            self._coarse,
+            self.field,
+            self.reach_anchors,
+            self._reach_height,
+            self._reach_radius,
+        )
 
     @property
     def reach_center(self) -> np.ndarray:

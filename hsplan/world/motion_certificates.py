@@ -25,15 +25,14 @@ which cost more than the states they would save.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
 
-from hsplan.world.shapes import ReachGrid, box_gap2
-
-if TYPE_CHECKING:
-    from hsplan.world.collision import CollisionChecker
+from hsplan.robot.model import RobotModel
+from hsplan.world.bodies import BodySpheres
+from hsplan.world.shapes import ReachGrid, ShapeField, box_gap2
 
 #: Clearance [m] up to which obstacles are looked at: those farther from every point of the
 #: robot count as this far.
@@ -48,13 +47,25 @@ SLACK = 1e-5
 class Certifier:
     """Certificates of straight motions in one checker's world (:meth:`free_segments`)."""
 
-    def __init__(self, checker: CollisionChecker) -> None:
-        self.checker = checker
-        self.robot = checker.robot
-        self._coarse = checker._coarse
-        self._radius = np.ascontiguousarray(self._coarse.radius)
-        self._field = checker._field_arrays
-        self._grid = ReachGrid(checker.field, checker._reach_height, checker.reach_radius + MARGIN)
+    def __init__(
+        self,
+        robot: RobotModel,
+        coarse: BodySpheres,
+        field: ShapeField,
+        anchors: Callable[[np.ndarray], np.ndarray],
+        height: float,
+        reach: float,
+    ) -> None:
+        """Certificates for ``robot`` covered by the spheres ``coarse`` among the obstacles
+        of ``field``; ``anchors`` gives the floor positions (N, 2) of the reach sphere's centre
+        for base poses (N, 3), which lies at ``height`` and holds the robot within ``reach``
+        (:meth:`~hsplan.world.collision.CollisionChecker.reach_anchors`)."""
+        self.robot = robot
+        self.field = field
+        self._coarse = coarse
+        self._radius = np.ascontiguousarray(coarse.radius)
+        self._anchors = anchors
+        self._grid = ReachGrid(field, height, reach + MARGIN)
 
     def clearances(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per state (N,): a lower bound [m] of its distance to the obstacles (at most
@@ -63,18 +74,18 @@ class Certifier:
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
         placements = self.robot.joint_placements(qs)
         centres = self._coarse.world(placements)
-        state, obstacle = self._grid.pairs(self.checker.reach_anchors(qs[:, :3]))
-        origin, rot_t, half, rho = self._field
+        state, obstacle = self._grid.pairs(self._anchors(qs[:, :3]))
+        field = self.field
         return _clearances(
             np.ascontiguousarray(centres),
             self._radius,
             np.ascontiguousarray(placements[:, 1, :2, 3]),
             state.astype(np.int64),
             obstacle.astype(np.int64),
-            origin,
-            rot_t,
-            half,
-            rho,
+            field.origin,
+            field.rot_t,
+            field.half,
+            field.rho,
             float(MARGIN),
         )
 
@@ -106,7 +117,7 @@ def clearances_reference(certifier: Certifier, qs: np.ndarray) -> tuple[np.ndarr
     qs = np.atleast_2d(np.asarray(qs, dtype=float))
     placements = certifier.robot.joint_placements_reference(qs)
     centres = certifier._coarse.world_reference(placements)  # (S, 3, N)
-    field = certifier.checker.field
+    field = certifier.field
     n = len(qs)
     clear = np.full(n, MARGIN)
     if field.count:
