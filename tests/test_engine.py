@@ -9,8 +9,9 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
+from hsplan.planning.engine import lazyprm
 from hsplan.planning.engine.graph import Components, Roadmap
-from hsplan.planning.engine.lazyprm import LazyPRMStar
+from hsplan.planning.engine.lazyprm import LazyPRMStar, RoadmapMemory
 from hsplan.planning.engine.parts import KNearestConnector, SingleGoal, UniformSampler, k_for
 from hsplan.planning.result import Budget
 from hsplan.robot.metric import edge_points
@@ -271,3 +272,42 @@ def test_kept_heuristic_is_the_distance_to_the_nearest_goal(search: str) -> None
     np.testing.assert_allclose(engine._h.view()[:, 0], expected, rtol=0, atol=1e-12)
     if search == "incremental":
         np.testing.assert_allclose(engine.lpa.h[: len(expected)], expected, rtol=0, atol=1e-12)
+
+
+def _hub_memory() -> RoadmapMemory:
+    """A recalled roadmap whose vertex ``hub`` (0.3, 0.3) has ten unchecked edges through the
+    wall to a column of vertices beyond it, and one way over the wall (three edges)."""
+    column = [np.array([0.7, 0.05 + 0.05 * i]) for i in range(10)]
+    states = np.array([[0.3, 0.3], [0.3, 0.75], [0.7, 0.75], *column])
+    pairs = [(0, 1), (1, 2), (2, 3)] + [(0, 3 + i) for i in range(10)]
+    edges = np.array(pairs, dtype=np.int64)
+    costs = np.linalg.norm(states[edges[:, 0]] - states[edges[:, 1]], axis=1)
+    unchecked = np.zeros(len(edges), dtype=bool)
+    return RoadmapMemory(states, edges, costs, unchecked, unchecked.copy())
+
+
+def test_a_warm_run_settles_a_vertex_that_keeps_losing_edges(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Before a warm run's first path, the second edge a recalled vertex loses to a collision
+    has all its unchecked edges checked together: one search per lost edge otherwise."""
+    searches = {}
+    for losses in (2, 10**9):
+        monkeypatch.setattr(lazyprm, "SETTLE_LOSSES", losses)
+        engine = LazyPRMStar(
+            PointChecker([WALL]),
+            START,
+            WEIGHTS,
+            WRAPS,
+            UniformSampler(np.zeros(2), np.ones(2), WRAPS),
+            KNearestConnector(WEIGHTS, WRAPS, k_rrg=2 * np.e),
+            SingleGoal(GOAL),
+            resolution=0.005,
+            memory=_hub_memory(),
+        )
+        outcome = engine.run(Budget(first=True, max_samples=10_000), np.random.default_rng(0))
+        assert outcome.path is not None and _path_is_free(outcome.path, [WALL], 0.005 / 4)
+        assert outcome.counters.samples == 0  # found on the recalled roadmap
+        searches[losses] = outcome.counters.searches
+    # Without the rule the search meets the hub's wall edges one at a time.
+    assert searches[2] + 4 <= searches[10**9]

@@ -71,6 +71,12 @@ RECALL_ASTAR_SEARCHES = 12
 #: (l2_house: 14k instead of 24k of 37k). Later searches are LPA*'s, with the plain heuristic.
 RECALL_INFLATION_H = RECALL_INFLATION
 
+#: Before a warm run's first path, a vertex that has lost this many edges to collisions has
+#: its other unchecked edges checked together, up to this many, shortest first
+#: (:meth:`LazyPRMStar._settle_ends`).
+SETTLE_LOSSES = 2
+SETTLE_EDGES = 64
+
 #: The edge filter looks at every this-many-th state of the edge check (5 cm of base travel
 #: at the default resolution).
 FILTER_SPACING = 0.05
@@ -251,6 +257,7 @@ class LazyPRMStar:
         #: (their edges are removed when a path meets them; new edges to them likewise).
         self._suspect = np.zeros(0, dtype=bool)
         self._dead = np.zeros(0, dtype=bool)
+        self._losses: dict[int, int] = {}  #: edges found colliding, per vertex (warm runs)
 
     @property
     def states(self) -> np.ndarray:
@@ -482,25 +489,36 @@ class LazyPRMStar:
                     lost = True
         return lost
 
-    def _settle_goal(self, edge: int) -> None:
-        """After ``edge`` was found colliding, on a recalled roadmap before the first path: if
-        it ends at a goal, check all of that goal's unchecked edges together. A goal
-        configuration (the arm in the target's furniture) among recalled vertices planned for
-        another target loses most of its edges to collisions, and the search would otherwise
-        find them colliding one per search: 47 searches before the first path on l2_house
-        (harmonious), 2 with this. Runs without a recalled roadmap search as before."""
+    def _settle_ends(self, edge: int) -> None:
+        """After ``edge`` was found colliding, on a recalled roadmap before the first path:
+        check together all the unchecked edges of an end that is a goal, or that has now lost
+        :data:`SETTLE_LOSSES` edges (the shortest :data:`SETTLE_EDGES` of them). Some vertices
+        lose most of their edges to collisions: a goal configuration (the arm in the target's
+        furniture) among recalled vertices planned for another target; a vertex whose arm
+        posture its neighbours' cannot reach without meeting the robot itself or the
+        furniture. The search would otherwise find those edges colliding one per search: 47
+        searches before the first path on l2_house (harmonious) without the goals' rule, 2
+        with it; 23 searches over a tenth query's 115,000 vertices (0.05 s each) in one
+        apartment without the second rule, 6 with it. Runs without a recalled roadmap search
+        as before."""
         if not self.counters.recalled or self._solved:
             return
-        for v in self.roadmap.endpoints(edge):
-            if v not in self.goal_ids:
+        roadmap = self.roadmap
+        for v in roadmap.endpoints(edge):
+            self._losses[v] = self._losses.get(v, 0) + 1
+            goal = v in self.goal_ids
+            if not goal and self._losses[v] != SETTLE_LOSSES:
                 continue
-            todo = [e for e in self.roadmap.incident(v) if not self.roadmap.is_checked(e)]
+            todo = [e for e in roadmap.incident(v) if not roadmap.is_checked(e)]
             if len(todo) < 2:
                 continue
+            if not goal:
+                ids = np.asarray(todo, dtype=np.int64)
+                todo = ids[np.argsort(roadmap.costs(ids), kind="stable")][:SETTLE_EDGES].tolist()
             verdicts = self._check_edges(todo, self.resolution, abort=False)
             for e, verdict in zip(todo, verdicts.tolist(), strict=True):
                 if verdict == edges.VALID:
-                    self.roadmap.mark_valid(e)
+                    roadmap.mark_valid(e)
                     self._deflate([e])
                 else:
                     self._remove(e)
@@ -556,7 +574,7 @@ class LazyPRMStar:
                         self._deflate([e])
                     elif verdict == edges.INVALID:
                         self._remove(e)
-                        self._settle_goal(e)
+                        self._settle_ends(e)
                 if (verdicts != edges.VALID).any():
                     continue
             # Accept only what a four times finer check confirms.
