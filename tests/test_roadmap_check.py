@@ -139,3 +139,36 @@ def test_a_saved_roadmap_keeps_its_checked_edges_and_each_vertexs_shortest(
         sparse.valid,
         [tuple(e) in {tuple(x) for x in edges[valid].tolist()} for e in sparse.edges.tolist()],
     )
+
+
+def test_a_saved_roadmap_is_thinned_to_its_cap(run: tuple[Problem, Any, Any]) -> None:
+    """Over the cap, a roadmap keeps every vertex of a checked edge and a seeded uniform draw
+    of the others, with every edge between kept vertices as it was."""
+    from hsplan.planning.roadmaps import thin
+
+    _problem, _planner, result = run
+    memory = result._memory
+    assert thin(memory, len(memory.states), np.random.default_rng(0)) is memory
+    cap = len(memory.states) // 2
+    thinned = thin(memory, cap, np.random.default_rng(0))
+    again = thin(memory, cap, np.random.default_rng(0))
+    np.testing.assert_array_equal(thinned.states, again.states)
+    valid = np.asarray(memory.valid)
+    checked_vertices = np.unique(memory.edges[valid].ravel())
+    assert len(thinned.states) == max(cap, len(checked_vertices))
+    # Rows of the kept vertices, found again by their configurations.
+    row = {tuple(q): i for i, q in enumerate(memory.states.tolist())}
+    kept = np.array([row[tuple(q)] for q in thinned.states.tolist()])
+    assert set(checked_vertices.tolist()) <= set(kept.tolist())
+    inside = np.isin(memory.edges, kept).all(axis=1)
+    expected = {
+        (int(a), int(b)): (float(c), bool(v))
+        for (a, b), c, v in zip(
+            memory.edges[inside], memory.costs[inside], valid[inside], strict=True
+        )
+    }
+    found = {
+        (int(kept[a]), int(kept[b])): (float(c), bool(v))
+        for (a, b), c, v in zip(thinned.edges, thinned.costs, thinned.valid, strict=True)
+    }
+    assert found == expected

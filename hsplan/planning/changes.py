@@ -260,6 +260,12 @@ def refresh(
     return refreshed, report
 
 
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the refresh's kernel, once per process: a roadmap
+    file is read after this, so that its reading time is the file's."""
+    _segments_near_boxes(np.zeros((1, 2)), np.ones((1, 2)), np.zeros((1, 2)), np.ones((1, 2)), 0.1)
+
+
 def _point_box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Distance (n, k) from each point (n, 2) to each box [lo, hi] (k, 2) on the plane."""
     gap = np.maximum(lo[None] - points[:, None], 0.0) + np.maximum(points[:, None] - hi[None], 0.0)

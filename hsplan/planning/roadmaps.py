@@ -46,6 +46,7 @@ from hsplan._version import __version__
 from hsplan.errors import ConfigError
 from hsplan.io import is_file, not_a_file, write_atomic
 from hsplan.limits import MAX_ROADMAP_BYTES, MAX_ROADMAP_VERTICES
+from hsplan.planning import changes
 from hsplan.planning.base import EngineParams, Planner
 from hsplan.planning.changes import (
     Refreshed,
@@ -499,6 +500,32 @@ def sparsify(memory: RoadmapMemory, per_vertex: int = UNCHECKED_PER_VERTEX) -> R
     return memory.with_edges(keep)
 
 
+#: A saved roadmap keeps at most this many vertices: every vertex of a checked edge, and of
+#: the others a uniform draw (:func:`thin`). Each query in one building adds its samples; a
+#: tenth query of a chain of 5 s queries in an apartment recalled 134,000 vertices, and its
+#: first path took 0.61 s (eight searches over them), against 0.10 s from the same file
+#: thinned to 50,000 (one search) and 0.30 s cold. The first query's roadmap (10 s: 27,000-
+#: 37,000 vertices in l1_flat and l2_house) is kept whole.
+MAX_SAVED_VERTICES = 50_000
+#: Seed stream of the thinning draw (its generator is ``default_rng([seed, THIN_STREAM])``).
+THIN_STREAM = 0x7419
+
+
+def thin(memory: RoadmapMemory, max_vertices: int, rng: np.random.Generator) -> RoadmapMemory:
+    """``memory`` with at most ``max_vertices`` vertices (or, where the vertices of its
+    checked edges are more, those): every vertex of a checked edge, and a uniform draw of the
+    others; the dropped vertices' edges go with them."""
+    n = len(memory.states)
+    if n <= max_vertices:
+        return memory
+    keep = np.zeros(n, dtype=bool)
+    keep[np.asarray(memory.edges)[np.asarray(memory.valid, dtype=bool)].ravel()] = True
+    rest = np.flatnonzero(~keep)
+    room = max(0, max_vertices - int(keep.sum()))
+    keep[np.sort(rng.choice(rest, size=min(room, len(rest)), replace=False))] = True
+    return memory.without_vertices(~keep)
+
+
 def keep_file(
     path: Path,
     result: PlanResult,
@@ -507,15 +534,17 @@ def keep_file(
     check: float | None = None,
     max_bytes: int = MAX_ROADMAP_BYTES,
 ) -> tuple[CheckedAhead, Saved] | str | None:
-    """Save the run's roadmap (``result``'s, whatever its status) to ``path``, sparsified
-    (:func:`sparsify`) and after checking its edges ahead for ``check`` [s] (None: :data:`CHECK_SHARE` of the run's planning time, at
+    """Save the run's roadmap (``result``'s, whatever its status) to ``path``, thinned
+    (:func:`thin`), sparsified (:func:`sparsify`) and after checking its edges ahead for ``check`` [s] (None: :data:`CHECK_SHARE` of the run's planning time, at
     most :data:`MAX_CHECK_TIME`; 0: not at all): what was checked and saved, why nothing was
     (a roadmap over ``max_bytes``), or None where the run has none (it never started)."""
     memory = result._memory
     if not isinstance(memory, RoadmapMemory):
         return None
     memory, dropped, dropped_edges = settle(memory, problem.checker)
-    memory = sparsify(memory)
+    memory = sparsify(
+        thin(memory, MAX_SAVED_VERTICES, np.random.default_rng([result.seed, THIN_STREAM]))
+    )
     size = estimated_bytes(len(memory.states), len(memory.edges), problem.robot.dof)
     if size > max_bytes:  # refused before checking ahead, whose time would be lost
         return _too_large(path, memory, size, max_bytes)
@@ -543,6 +572,9 @@ def plan_with_file(
     """``run`` (a planning call given the roadmap to start from) with the roadmap of ``path``
     recalled, refreshed for this world, and the run's roadmap saved back: the result with its
     :class:`~hsplan.planning.result.RoadmapReport`."""
+    # Compiled kernels load first (once per process), as before any planner's clock.
+    problem.checker.warm_up()
+    changes.warm_up()
     loaded = recall_file(path, problem, planner)
     result = run(loaded.memory if loaded is not None else None)
     report: dict[str, Any] = {"file": str(path), "recalled": loaded is not None}
