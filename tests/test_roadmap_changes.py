@@ -18,6 +18,7 @@ from hsplan.cli import app
 from hsplan.errors import ConfigError
 from hsplan.planning import Budget, PlanStatus, plan
 from hsplan.planning.changes import (
+    _edges_near_boxes,
     _point_box_distance,
     _segment_box_distance,
     _segments_near_boxes,
@@ -103,10 +104,13 @@ def test_distances_to_boxes_are_exact() -> None:
         np.testing.assert_allclose(found[i], brute, atol=2e-3)
         assert (found[i] <= brute + 1e-9).all()  # never more than the true distance
     # The compiled test agrees with the reference at every reach.
+    # As edges between rows of one point array (the refresh's form, boxes tested first).
+    points = np.concatenate([a, b])
+    low, high = np.arange(300), np.arange(300, 600)
     for reach in (0.0, 0.3, 1.0, 2.5):
-        np.testing.assert_array_equal(
-            _segments_near_boxes(a, b, lo, hi, reach), (found <= reach).any(axis=1)
-        )
+        near = (found <= reach).any(axis=1)
+        np.testing.assert_array_equal(_segments_near_boxes(a, b, lo, hi, reach), near)
+        np.testing.assert_array_equal(_edges_near_boxes(points, low, high, lo, hi, reach), near)
 
 
 def test_shape_boxes_hold_their_shapes() -> None:

@@ -229,14 +229,15 @@ def refresh(
     # within twice its offset from the base axis of the chord between the end points'
     # centres, so the chord widened by that and the radius holds the edge's robot.
     reach = radius + 2 * offset
-    a, b = anchors[edges[:, 0]], anchors[edges[:, 1]]
-    # Only an edge whose bounding box, grown by the reach, meets a box can be near it.
-    grown_lo, grown_hi = np.minimum(a, b) - reach, np.maximum(a, b) + reach
-    maybe = np.flatnonzero(
-        ((grown_lo[:, None] <= hi[None]) & (grown_hi[:, None] >= lo[None])).all(axis=2).any(axis=1)
+    edges = np.asarray(edges, dtype=np.int64)
+    near_edge = _edges_near_boxes(
+        np.ascontiguousarray(anchors),
+        np.ascontiguousarray(edges[:, 0]),
+        np.ascontiguousarray(edges[:, 1]),
+        np.ascontiguousarray(lo),
+        np.ascontiguousarray(hi),
+        float(reach),
     )
-    near_edge = np.zeros(m, dtype=bool)
-    near_edge[maybe] = _segments_near_boxes(a[maybe], b[maybe], lo, hi, reach)
     valid = np.asarray(memory.valid, dtype=bool) & ~near_edge
     suspect: np.ndarray = near_vertex.copy()
     if memory.suspect is not None:
@@ -263,7 +264,8 @@ def refresh(
 def warm_up() -> None:
     """Compile (or load from numba's cache) the refresh's kernel, once per process: a roadmap
     file is read after this, so that its reading time is the file's."""
-    _segments_near_boxes(np.zeros((1, 2)), np.ones((1, 2)), np.zeros((1, 2)), np.ones((1, 2)), 0.1)
+    one = np.zeros(1, dtype=np.int64)
+    _edges_near_boxes(np.zeros((1, 2)), one, one, np.zeros((1, 2)), np.ones((1, 2)), 0.1)
 
 
 def _point_box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -280,38 +282,72 @@ def _segments_near_boxes(
     plane: the compiled :func:`_segment_box_distance` (which the tests compare it with)."""
     out = np.zeros(a.shape[0], dtype=np.bool_)
     for i in range(a.shape[0]):
-        ax, ay, dx, dy = a[i, 0], a[i, 1], b[i, 0] - a[i, 0], b[i, 1] - a[i, 1]
-        length2 = max(dx * dx + dy * dy, 1e-300)
+        out[i] = _near(a[i, 0], a[i, 1], b[i, 0], b[i, 1], lo, hi, reach)
+    return out
+
+
+@njit(cache=True)
+def _edges_near_boxes(
+    points: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    reach: float,
+) -> np.ndarray:
+    """:func:`_segments_near_boxes` of the segments ``points[low[i]]-points[high[i]]``, each
+    first tested by its bounding box grown by ``reach`` (no temporaries per edge)."""
+    out = np.zeros(low.shape[0], dtype=np.bool_)
+    for i in range(low.shape[0]):
+        ax, ay = points[low[i], 0], points[low[i], 1]
+        bx, by = points[high[i], 0], points[high[i], 1]
         for j in range(lo.shape[0]):
-            # Liang-Barsky: does the segment enter the box?
-            t0, t1 = 0.0, 1.0
-            for start, d, low, high in ((ax, dx, lo[j, 0], hi[j, 0]), (ay, dy, lo[j, 1], hi[j, 1])):
-                if d == 0.0:
-                    if start < low or start > high:
-                        t0, t1 = 1.0, 0.0
-                else:
-                    u, v = (low - start) / d, (high - start) / d
-                    t0, t1 = max(t0, min(u, v)), min(t1, max(u, v))
-            if t0 <= t1:
-                out[i] = True
-                break
-            best = np.inf
-            for px, py in ((ax, ay), (ax + dx, ay + dy)):  # the end points to the box
-                gx = max(lo[j, 0] - px, 0.0) + max(px - hi[j, 0], 0.0)
-                gy = max(lo[j, 1] - py, 0.0) + max(py - hi[j, 1], 0.0)
-                best = min(best, np.hypot(gx, gy))
-            for cx, cy in (
-                (lo[j, 0], lo[j, 1]),
-                (lo[j, 0], hi[j, 1]),
-                (hi[j, 0], hi[j, 1]),
-                (hi[j, 0], lo[j, 1]),
+            if (
+                min(ax, bx) - reach <= hi[j, 0]
+                and max(ax, bx) + reach >= lo[j, 0]
+                and min(ay, by) - reach <= hi[j, 1]
+                and max(ay, by) + reach >= lo[j, 1]
             ):
-                t = min(max(((cx - ax) * dx + (cy - ay) * dy) / length2, 0.0), 1.0)
-                best = min(best, np.hypot(cx - ax - t * dx, cy - ay - t * dy))
-            if best <= reach:
-                out[i] = True
+                out[i] = _near(ax, ay, bx, by, lo, hi, reach)
                 break
     return out
+
+
+@njit(cache=True)
+def _near(
+    ax: float, ay: float, bx: float, by: float, lo: np.ndarray, hi: np.ndarray, reach: float
+) -> bool:
+    """Whether the segment (ax, ay)-(bx, by) comes within ``reach`` of a box [lo, hi]."""
+    dx, dy = bx - ax, by - ay
+    length2 = max(dx * dx + dy * dy, 1e-300)
+    for j in range(lo.shape[0]):
+        # Liang-Barsky: does the segment enter the box?
+        t0, t1 = 0.0, 1.0
+        for start, d, low, high in ((ax, dx, lo[j, 0], hi[j, 0]), (ay, dy, lo[j, 1], hi[j, 1])):
+            if d == 0.0:
+                if start < low or start > high:
+                    t0, t1 = 1.0, 0.0
+            else:
+                u, v = (low - start) / d, (high - start) / d
+                t0, t1 = max(t0, min(u, v)), min(t1, max(u, v))
+        if t0 <= t1:
+            return True
+        best = np.inf
+        for px, py in ((ax, ay), (bx, by)):  # the end points to the box
+            gx = max(lo[j, 0] - px, 0.0) + max(px - hi[j, 0], 0.0)
+            gy = max(lo[j, 1] - py, 0.0) + max(py - hi[j, 1], 0.0)
+            best = min(best, np.hypot(gx, gy))
+        for cx, cy in (
+            (lo[j, 0], lo[j, 1]),
+            (lo[j, 0], hi[j, 1]),
+            (hi[j, 0], hi[j, 1]),
+            (hi[j, 0], lo[j, 1]),
+        ):
+            t = min(max(((cx - ax) * dx + (cy - ay) * dy) / length2, 0.0), 1.0)
+            best = min(best, np.hypot(cx - ax - t * dx, cy - ay - t * dy))
+        if best <= reach:
+            return True
+    return False
 
 
 def _segment_box_distance(
