@@ -477,10 +477,29 @@ class LazyPRMStar:
         if not on:
             return False
         todo = [v for v in on if self._suspect[v]]
+        dead: list[int] = []
         if todo:
             free = self._check_states(self.states[todo])
             self._suspect[todo] = False
-            self._dead[np.asarray(todo)[~free]] = True
+            dead = np.asarray(todo)[~free].tolist()
+            self._dead[dead] = True
+        if dead:
+            # A colliding vertex's suspect neighbours likely stand in the same obstacle: check
+            # them now, together, rather than one search each.
+            near = set()
+            for v in dead:
+                for e in self.roadmap.incident(v):
+                    low, high = self.roadmap.endpoints(e)
+                    u = high if low == v else low
+                    if u < recalled and self._suspect[u]:
+                        near.add(u)
+            if near:
+                rows = sorted(near)
+                free = self._check_states(self.states[rows])
+                self._suspect[rows] = False
+                more = np.asarray(rows)[~free].tolist()
+                self._dead[more] = True
+                on += more
         lost = False
         for v in on:
             if self._dead[v]:
