@@ -22,12 +22,21 @@ from hsplan.planning.changes import (
     _point_box_distance,
     _segment_box_distance,
     _segments_near_boxes,
+    new_boxes,
+    refresh,
     settle,
     shape_box,
 )
 from hsplan.planning.engine.edges import VALID, check_edges
 from hsplan.planning.registry import make_planner
-from hsplan.planning.roadmaps import check_ahead, load_roadmap, roadmap_info, save_roadmap
+from hsplan.planning.roadmaps import (
+    check_ahead,
+    guard,
+    load_roadmap,
+    read_roadmap,
+    roadmap_info,
+    save_roadmap,
+)
 from hsplan.problem import Problem, load_problem
 from hsplan.robot.metric import edge_points
 
@@ -135,14 +144,22 @@ def test_what_a_refreshed_roadmap_keeps_is_free_in_the_new_world(first: dict[str
     report, memory = loaded.refreshed, loaded.memory
     assert report.change.added == ("parcel",)
     assert report.change.moved == ("drum",) and report.change.removed == ("crate_south",)
-    assert 0 < report.suspect_vertices < report.vertices
-    assert len(memory) == report.vertices and memory.suspect.sum() == report.suspect_vertices
-    # Every vertex not suspect is free now, and some suspect ones collide (the parcel stands
-    # on the old path); no checked edge ends at a suspect vertex.
-    suspect = memory.suspect
-    assert changed.checker.are_free(memory.states[~suspect]).all()
-    assert not changed.checker.are_free(memory.states[suspect]).all()
-    assert not suspect[memory.edges[memory.valid]].any()
+    # The vertices whose coarse spheres touch the parcel or the drum where it stands now are
+    # dropped (all that collide among them); every vertex kept is free in the new world.
+    assert 0 < report.dropped_vertices < report.near_vertices < report.vertices
+    assert len(memory) == report.vertices - report.dropped_vertices and memory.suspect is None
+    assert report.suspect_vertices == 0 and report.dropped_edges > 0
+    assert changed.checker.are_free(memory.states).all()
+    # Without the shapes of each obstacle (a problem built by hand) the near vertices are
+    # suspect instead, and some collide; no checked edge ends at a suspect one.
+    _header, stored = read_roadmap(first["file"])
+    change, boxes = report.change, new_boxes(report.change, guard(changed, planner)["world"])
+    unknown, by_box = refresh(stored, changed.checker, change, boxes, "test")
+    suspect = unknown.suspect
+    assert by_box.suspect_vertices == by_box.near_vertices == report.near_vertices
+    assert changed.checker.are_free(unknown.states[~suspect]).all()
+    assert not changed.checker.are_free(unknown.states[suspect]).all()
+    assert not suspect[unknown.edges[unknown.valid]].any()
     # Every edge kept as checked is free at the edge resolution, and confirmed ones at the
     # verification resolution too.
     for flags, resolution in ((memory.valid, 0.01), (memory.fine, 0.0025)):
@@ -158,9 +175,9 @@ def test_what_a_refreshed_roadmap_keeps_is_free_in_the_new_world(first: dict[str
         ).verdicts
         assert (verdicts == VALID).all()
     # Settled before a save: the colliding suspects dropped with their edges, the rest kept.
-    settled, dropped, dropped_edges = settle(memory, changed.checker)
+    settled, dropped, dropped_edges = settle(unknown, changed.checker)
     assert dropped > 0 and dropped_edges > 0 and settled.suspect is None
-    assert len(settled) == len(memory) - dropped
+    assert len(settled) == len(unknown) - dropped
     assert changed.checker.are_free(settled.states).all()
     # Edges near the parcel that were checked are unchecked again, and some stayed checked.
     assert report.unchecked_again > 0 and report.kept_checked > 0
@@ -190,7 +207,7 @@ def test_the_cli_says_what_changed_and_refuses_a_mostly_different_world(
     assert "the world changed (added parcel, moved drum, removed crate_south)" in shown.stdout
     record = json.loads((tmp_path / "a.json").read_text())["roadmap"]
     assert record["recalled"] and record["added"] == ["parcel"] and record["saved_bytes"] > 0
-    assert record["suspect_vertices"] > 0 and record["dropped_vertices"] > 0
+    assert record["near_dropped"] > 0 and record["near_dropped_edges"] > 0
     # What was saved holds only vertices free in the changed world.
     saved = load_roadmap(file, first["changed"], first["planner"]).memory
     assert saved.suspect is None and first["changed"].checker.are_free(saved.states).all()
@@ -245,10 +262,13 @@ def test_a_step_after_a_place_takes_the_roadmap_refreshed_near_the_object() -> N
 
     problem = load_problem(SCENES / "k2_kitchen_carry.yaml")
     problems = task_steps(problem)
-    change, boxes = shape_change(list(problems[0].checker.shapes), list(problems[2].checker.shapes))
+    change, boxes, fresh = shape_change(
+        list(problems[0].checker.shapes), list(problems[2].checker.shapes)
+    )
     assert change.moved == ("cup",) and not change.added and not change.removed
     cup = next(s for s in problems[2].checker.shapes if s.name == "cup")
     assert len(boxes) == 1 and (boxes[0, 0] <= cup.pose[:3, 3]).all()
+    assert [problems[2].checker.shapes[i].name for i in fresh] == ["cup"]
     assert (cup.pose[:3, 3] <= boxes[0, 1]).all()
     result = plan(problem, make_planner("coupled"), Budget(max_samples=2400), seed=0)
     assert result.status is PlanStatus.SUCCESS

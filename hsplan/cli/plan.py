@@ -448,8 +448,15 @@ def _print_roadmap(out: Any, report: Any) -> None:
         )
         if changed:
             line += (
-                f"; the world changed ({changed}): {report.suspect_vertices} vertices near it "
-                f"checked again before use, {report.unchecked_again} edges unchecked again, "
+                f"; the world changed ({changed}): {report.near_vertices} vertices near it, "
+                f"{report.near_dropped} touching it dropped with {report.near_dropped_edges} "
+                "edges"
+                + (
+                    f", {report.suspect_vertices} checked again before use"
+                    if report.suspect_vertices
+                    else ""
+                )
+                + f"; {report.unchecked_again} edges unchecked again, "
                 f"{report.kept_checked} kept as checked"
             )
         out.print(line, markup=False)

@@ -164,7 +164,15 @@ class Refreshed:
     change: WorldChange = field(default_factory=WorldChange)
     vertices: int = 0  #: in the roadmap
     edges: int = 0  #: live edges
-    suspect_vertices: int = 0  #: near a new box: checked again before a path uses them
+    #: near a new obstacle's box (the robot's reach sphere on the floor plane)
+    near_vertices: int = 0
+    #: of those, touching a new obstacle (the robot's coarse spheres), dropped with their
+    #: edges: some may be free, and the roadmap loses only density there
+    dropped_vertices: int = 0
+    dropped_edges: int = 0
+    #: near a new box (where the problem does not say which shapes each obstacle is):
+    #: checked again before a path uses them
+    suspect_vertices: int = 0
     unchecked_again: int = 0  #: checked edges near a new box, marked unchecked
     kept_checked: int = 0  #: checked edges kept as checked
     time: float = 0.0  #: [s]
@@ -177,6 +185,9 @@ class Refreshed:
             "removed": list(self.change.removed),
             "vertices": self.vertices,
             "edges": self.edges,
+            "near_vertices": self.near_vertices,
+            "near_dropped": self.dropped_vertices,
+            "near_dropped_edges": self.dropped_edges,
             "suspect_vertices": self.suspect_vertices,
             "unchecked_again": self.unchecked_again,
             "kept_checked": self.kept_checked,
@@ -193,17 +204,46 @@ def new_boxes(change: WorldChange, expected: dict[str, Any]) -> np.ndarray:
     return np.stack(boxes) if boxes else np.zeros((0, 2, 3))
 
 
+def new_shapes(change: WorldChange, problem: Problem) -> np.ndarray | None:
+    """Indices (of ``problem.checker.shapes``) of the obstacles that stand where they did
+    not; None where the problem does not say which shapes each obstacle is."""
+    counts = problem.obstacle_shapes
+    obstacles = problem.scene.obstacles
+    if len(counts) != len(obstacles):
+        return None
+    first = np.cumsum(counts) - np.asarray(counts, dtype=np.int64)
+    new = set(change.new)
+    rows = [
+        np.arange(first[i], first[i] + counts[i])
+        for i, obstacle in enumerate(obstacles)
+        if obstacle.name in new
+    ]
+    return np.concatenate(rows).astype(np.int64) if rows else np.zeros(0, dtype=np.int64)
+
+
 def refresh(
     memory: RoadmapMemory,
     checker: CollisionChecker,
     change: WorldChange,
     boxes: np.ndarray,
     what: str,
+    fresh: np.ndarray | None = None,
 ) -> tuple[RoadmapMemory, Refreshed]:
     """``memory`` made true in the world of ``checker``, which differs from the roadmap's by
-    ``change``; ``boxes`` (k, 2, 3) bound the obstacles that are new where they stand. A
+    ``change``; ``boxes`` (k, 2, 3) bound the obstacles that are new where they stand, and
+    ``fresh`` are those obstacles (indices of ``checker.shapes``; None: not known). A
     :class:`~hsplan.errors.ConfigError` starting with ``what`` if more than half the roadmap
-    is near them (the world is mostly different)."""
+    is near them (the world is mostly different).
+
+    A vertex near a new box (its reach sphere meets the box on the floor plane) is looked at
+    again: where the robot's coarse spheres there touch no new obstacle it is free as
+    before (the rest of the world did not change, and removed obstacles only free space);
+    where they touch one it is dropped with its edges, unchecked (the ones that collide
+    would each cost the search a round, checking them all would cost more than planning
+    there afresh, and a free one dropped costs only density). Without ``fresh`` every near
+    vertex is suspect instead, for the search to check when a path first uses it. A checked
+    edge whose swept reach sphere may meet a new box is unchecked again; the rest is kept
+    as checked."""
     from time import perf_counter
 
     started = perf_counter()
@@ -239,7 +279,13 @@ def refresh(
         float(reach),
     )
     valid = np.asarray(memory.valid, dtype=bool) & ~near_edge
-    suspect: np.ndarray = near_vertex.copy()
+    drop = np.zeros(n, dtype=bool)
+    if fresh is None:
+        suspect: np.ndarray = near_vertex.copy()
+    else:
+        suspect = np.zeros(n, dtype=bool)
+        rows = np.flatnonzero(near_vertex)
+        drop[rows[checker.clearance_to(states[rows], fresh) <= 0.0]] = True
     if memory.suspect is not None:
         suspect |= np.asarray(memory.suspect, dtype=bool)
     refreshed = replace(
@@ -247,15 +293,18 @@ def refresh(
         valid=valid,
         fine=np.asarray(memory.fine, dtype=bool) & valid,
         suspect=suspect if suspect.any() else None,
-    )
+    ).without_vertices(drop)
     was_valid = np.asarray(memory.valid, dtype=bool)
     report = Refreshed(
         change,
         n,
         m,
-        suspect_vertices=int(near_vertex.sum()),
+        near_vertices=int(near_vertex.sum()),
+        dropped_vertices=int(drop.sum()),
+        dropped_edges=m - len(refreshed.edges),
+        suspect_vertices=int((suspect & ~drop).sum()),
         unchecked_again=int((was_valid & near_edge).sum()),
-        kept_checked=int(valid.sum()),
+        kept_checked=int(np.asarray(refreshed.valid).sum()),
         time=perf_counter() - started,
     )
     return refreshed, report
@@ -383,10 +432,10 @@ def _segment_box_distance(
     return np.where(crosses, 0.0, np.minimum(ends, to_corner))
 
 
-def shape_change(old: list[Shape], new: list[Shape]) -> tuple[WorldChange, np.ndarray]:
+def shape_change(old: list[Shape], new: list[Shape]) -> tuple[WorldChange, np.ndarray, np.ndarray]:
     """What differs between two worlds given as shapes (a task's steps: an object picked or
-    placed), by name, geometry and pose: the change by name, and the boxes of the shapes that
-    stand where they did not."""
+    placed), by name, geometry and pose: the change by name, and the boxes and indices (in
+    ``new``) of the shapes that stand where they did not."""
 
     def key(shape: Shape) -> tuple[object, ...]:
         return (
@@ -400,7 +449,8 @@ def shape_change(old: list[Shape], new: list[Shape]) -> tuple[WorldChange, np.nd
 
     before = {key(s) for s in old}
     after = {key(s) for s in new}
-    fresh = [s for s in new if key(s) not in before]
+    rows = [i for i, s in enumerate(new) if key(s) not in before]
+    fresh = [new[i] for i in rows]
     gone = {s.name for s in old if key(s) not in after}
     names_before = {s.name for s in old}
     change = WorldChange(
@@ -409,7 +459,7 @@ def shape_change(old: list[Shape], new: list[Shape]) -> tuple[WorldChange, np.nd
         removed=tuple(sorted(gone - {s.name for s in new})),
     )
     boxes = np.stack([shape_box(s) for s in fresh]) if fresh else np.zeros((0, 2, 3))
-    return change, boxes
+    return change, boxes, np.asarray(rows, dtype=np.int64)
 
 
 def settle(memory: RoadmapMemory, checker: CollisionChecker) -> tuple[RoadmapMemory, int, int]:

@@ -232,7 +232,14 @@ class RoadmapReport(Record):
     removed: list[str] = Field(default_factory=list)
     vertices: int = 0  #: in the file
     edges: int = 0  #: in the file
-    #: near an added or moved obstacle: checked again before a path used them
+    #: vertices near an added or moved obstacle (its box, within the robot's reach); of
+    #: those, the ones the robot's coarse spheres put in touch with it, dropped with their
+    #: edges (unchecked: some may be free; the roadmap loses only density there)
+    near_vertices: int = 0
+    near_dropped: int = 0
+    near_dropped_edges: int = 0
+    #: near an added or moved obstacle and checked again before a path used them (where the
+    #: problem does not say which shapes each obstacle is)
     suspect_vertices: int = 0
     unchecked_again: int = 0  #: checked edges near an added or moved obstacle
     #: vertices found colliding (by a path, or checked before the save), dropped with their

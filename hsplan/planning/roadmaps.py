@@ -53,6 +53,7 @@ from hsplan.planning.changes import (
     WorldChange,
     compare,
     new_boxes,
+    new_shapes,
     refresh,
     settle,
     world_guard,
@@ -247,7 +248,8 @@ def load_roadmap(path: Path, problem: Problem, planner: Planner) -> Loaded:
     header, memory = read_roadmap(path, option)
     change = _check_guard(header, expected, problem, option)
     boxes = new_boxes(change, expected["world"])
-    memory, refreshed = refresh(memory, problem.checker, change, boxes, option)
+    fresh = new_shapes(change, problem)
+    memory, refreshed = refresh(memory, problem.checker, change, boxes, option, fresh)
     return Loaded(memory, refreshed, path.stat().st_size, perf_counter() - started)
 
 

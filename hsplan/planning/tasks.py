@@ -339,9 +339,11 @@ def _refreshed(unheld: tuple[RoadmapMemory, list[Shape]], problem: Problem) -> R
     """The roadmap of the last step that held nothing, made true in ``problem``'s world (an
     object placed since); None where most of it is near the change (the step starts cold)."""
     memory, shapes = unheld
-    change, boxes = shape_change(shapes, list(problem.checker.shapes))
+    change, boxes, fresh = shape_change(shapes, list(problem.checker.shapes))
     try:
-        refreshed, _ = refresh(memory, problem.checker, change, boxes, f"step {problem.step}")
+        refreshed, _ = refresh(
+            memory, problem.checker, change, boxes, f"step {problem.step}", fresh
+        )
     except ConfigError:
         return None
     return refreshed

@@ -53,7 +53,7 @@ from hsplan.world.attached import HeldBody
 from hsplan.world.bodies import BodySpheres, transform_points
 from hsplan.world.certify import certify_box
 from hsplan.world.floor import SolidFloor, base_points
-from hsplan.world.motion_certificates import Certifier
+from hsplan.world.motion_certificates import Certifier, clearance_to
 from hsplan.world.shapes import ReachGrid, Shape, ShapeField
 from hsplan.world.spheres import cover_geometry, merge_spheres
 
@@ -317,6 +317,13 @@ class CollisionChecker:
             self._reach_height,
             self._reach_radius,
         )
+
+    def clearance_to(self, qs: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
+        """A lower bound (N,) [m] of each state's distance to the obstacles ``obstacles``
+        (indices of :attr:`shapes`) alone, at most
+        :data:`~hsplan.world.motion_certificates.MARGIN`: 0 or less where the robot's coarse
+        spheres touch one (:func:`~hsplan.world.motion_certificates.clearance_to`)."""
+        return clearance_to(self.robot, self._coarse, self.field, qs, obstacles)
 
     @property
     def reach_center(self) -> np.ndarray:

@@ -77,7 +77,7 @@ class Certifier:
         state, obstacle = self._grid.pairs(self._anchors(qs[:, :3]))
         field = self.field
         return _clearances(
-            np.ascontiguousarray(centres),
+            np.ascontiguousarray(centres.transpose(2, 0, 1)),  # (N, S, 3): by state
             self._radius,
             np.ascontiguousarray(placements[:, 1, :2, 3]),
             state.astype(np.int64),
@@ -111,6 +111,38 @@ class Certifier:
         return free
 
 
+def clearance_to(
+    robot: RobotModel,
+    coarse: BodySpheres,
+    field: ShapeField,
+    qs: np.ndarray,
+    obstacles: np.ndarray,
+) -> np.ndarray:
+    """A lower bound (N,) [m] of each state's distance to the obstacles ``obstacles`` (rows
+    of ``field``) alone, at most :data:`MARGIN`: 0 or less where the robot's coarse spheres
+    touch one (what a roadmap recalled in a world where they were added or moved must look
+    at again: :func:`hsplan.planning.changes.refresh`)."""
+    qs = np.atleast_2d(np.asarray(qs, dtype=float))
+    obstacles = np.asarray(obstacles, dtype=np.int64)
+    n = len(qs)
+    if not n or not len(obstacles):
+        return np.full(n, MARGIN)
+    placements = robot.joint_placements(qs)
+    clear, _ = _clearances(
+        np.ascontiguousarray(coarse.world(placements).transpose(2, 0, 1)),
+        np.ascontiguousarray(coarse.radius),
+        np.ascontiguousarray(placements[:, 1, :2, 3]),
+        np.repeat(np.arange(n, dtype=np.int64), len(obstacles)),
+        np.tile(obstacles, n),
+        field.origin,
+        field.rot_t,
+        field.half,
+        field.rho,
+        float(MARGIN),
+    )
+    return clear
+
+
 def clearances_reference(certifier: Certifier, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:meth:`Certifier.clearances` in numpy, every obstacle against every coarse sphere
     (what the tests compare the compiled kernel with)."""
@@ -135,25 +167,27 @@ def clearances_reference(certifier: Certifier, qs: np.ndarray) -> tuple[np.ndarr
 def _clearances(
     centres, radius, axis, cand_state, cand_obstacle, origin, rot_t, half, rho, margin
 ):  # pragma: no cover
-    spheres, n = centres.shape[0], centres.shape[2]
+    n, spheres = centres.shape[0], centres.shape[1]
     clear = np.full(n, margin)
     for c in range(cand_state.shape[0]):
         k, o = cand_state[c], cand_obstacle[c]
         best = clear[k]
         for s in range(spheres):
-            dx = centres[s, 0, k] - origin[o, 0]
-            dy = centres[s, 1, k] - origin[o, 1]
-            dz = centres[s, 2, k] - origin[o, 2]
-            gap = np.sqrt(box_gap2(rot_t, half, o, dx, dy, dz)) - rho[o] - radius[s]
-            if gap < best:
-                best = gap
+            dx = centres[k, s, 0] - origin[o, 0]
+            dy = centres[k, s, 1] - origin[o, 1]
+            dz = centres[k, s, 2] - origin[o, 2]
+            reach = best + rho[o] + radius[s]  # nearer than this improves on best
+            if reach > 0.0:
+                g2 = box_gap2(rot_t, half, o, dx, dy, dz)
+                if g2 < reach * reach:
+                    best = np.sqrt(g2) - rho[o] - radius[s]
         clear[k] = best
     spread = np.zeros(n)
     for k in range(n):
         far = 0.0
         for s in range(spheres):
-            dx = centres[s, 0, k] - axis[k, 0]
-            dy = centres[s, 1, k] - axis[k, 1]
+            dx = centres[k, s, 0] - axis[k, 0]
+            dy = centres[k, s, 1] - axis[k, 1]
             r = np.sqrt(dx * dx + dy * dy) + radius[s]
             if r > far:
                 far = r
