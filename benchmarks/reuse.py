@@ -280,8 +280,9 @@ def part_changed(seeds: int, pool: ThreadPoolExecutor, folder: Path) -> list[boo
             clean.append(all(r["status"] == "SUCCESS" and r["exact"] for r in warm if r["initial"]))
             r0 = reports[0] if reports else {}
             notes.append(
-                f"- {name} / {planner}: {what}; refreshed: {r0.get('suspect_vertices')} "
-                f"vertices suspect (checked when a path uses them), "
+                f"- {name} / {planner}: {what}; refreshed: {r0.get('near_vertices')} "
+                f"vertices near it, {r0.get('near_dropped')} touching it dropped (with "
+                f"{r0.get('near_dropped_edges')} edges), {r0.get('suspect_vertices')} suspect, "
                 f"{r0.get('unchecked_again')} edges unchecked again, "
                 f"{r0.get('kept_checked')} kept as checked; at the save "
                 f"{r0.get('dropped_vertices')} colliding vertices dropped; exact-free warm "
