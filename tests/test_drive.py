@@ -179,7 +179,8 @@ HOLONOMIC = json.loads((ROOT / "tests" / "data" / "holonomic_reference.json").re
 @pytest.mark.parametrize("key", sorted(HOLONOMIC["runs"]))
 def test_holonomic_results_are_as_before_drives(key: str) -> None:
     """A holonomic robot plans as it did before drives existed: the same status, the same
-    work (counts of samples, vertices, edges, checks, searches) and the same paths; floats
+    work (counts of samples, vertices, edges, checks, searches; a state a certificate proved
+    free counts as checked) and the same paths; floats
     within tolerances, since their last bits depend on the CPU's SIMD kernels (a digest of
     them held only on the machine that pinned it)."""
     scene, planner = key.split("/")
@@ -191,6 +192,9 @@ def test_holonomic_results_are_as_before_drives(key: str) -> None:
         result = add_trajectory(problem, result)
     assert result.status.value == before["status"], key
     counts = {name: getattr(result.counters, name) for name in before["counts"]}
+    # Edge checks skip the states a clearance proves free (hsplan.world.motion_certificates,
+    # later than the reference): the same states are visited, some certified, not checked.
+    counts["state_checks"] += result.counters.edge_states_certified
     assert counts == before["counts"], key
     for field, now in (("raw_waypoints", result.raw_path), ("waypoints", result.path)):
         if before[field] is None:

@@ -40,7 +40,8 @@ class EdgeCheck:
     verdicts: np.ndarray  #: (n,) VALID, INVALID or UNKNOWN (abandoned by ``abort``)
     states_checked: int  #: interior states collision-checked
     states_saved: int  #: interior states of the invalid edges left unchecked by early exit
-    #: interior states a clearance certificate proved free (not checked; ``certify``)
+    #: interior states of the levels visited that a clearance certificate proved free (not
+    #: checked; ``certify``)
     states_certified: int = 0
 
 
@@ -119,22 +120,21 @@ def check_edges(
     delta = difference(a, b, wraps)
     inv_steps = 1.0 / steps
     alive = np.ones(n, dtype=bool)  # not yet found invalid
-    checked = np.zeros(n, dtype=np.int64)
+    reached = np.zeros(n, dtype=np.int64)  # states of the levels visited, certified or not
     covered = None
+    certified = 0  # states of the visited levels a certificate proved free, not checked
     if certify is not None and pieces is None:
         covered, first_piece = _certified(certify, a, delta, steps, inv_steps, stride)
-        # What a certificate proves free counts as checked (the verdicts need no more).
-        certified = _covered_interior(covered, first_piece, steps, stride)
-        checked += certified
-    else:
-        certified = np.zeros(n, dtype=np.int64)
     total = 0
     depth = levels(steps)
     for level in range(1, depth + 1):
         owner, index = bisection_level(steps, level)
         keep = alive[owner]
+        np.add.at(reached, owner[keep], 1)
         if covered is not None:
-            keep &= ~_is_covered(covered, first_piece, owner, index, steps, stride)
+            sure = keep & _is_covered(covered, first_piece, owner, index, steps, stride)
+            certified += int(sure.sum())
+            keep &= ~sure
         owner, index = owner[keep], index[keep]
         if len(owner) == 0:
             continue
@@ -148,7 +148,6 @@ def check_edges(
             states = pieces.at(owner, t, wraps)
         free = are_free(states)
         total += len(states)
-        np.add.at(checked, owner, 1)
         hit = np.unique(owner[~free])
         alive[hit] = False
         if abort and len(hit):
@@ -157,11 +156,12 @@ def check_edges(
         level = depth
     verdicts[~alive] = INVALID
     if abort and level < depth:
-        # Edges still alive with levels left are undecided.
-        pending = alive & (checked < steps - 1)
+        # Edges still alive with levels left are undecided (those whose states left are all
+        # certified too: the verdicts are the full check's).
+        pending = alive & (reached < steps - 1)
         verdicts[pending] = UNKNOWN
-    saved = int(((steps - 1) - checked)[~alive].sum())
-    return EdgeCheck(verdicts, total, saved, int(certified.sum()))
+    saved = int(((steps - 1) - reached)[~alive].sum())
+    return EdgeCheck(verdicts, total, saved, certified)
 
 
 def _certified(
@@ -204,16 +204,3 @@ def _is_covered(
     at_cut = (index % stride == 0) & (k > 0)
     before = covered[first_piece[owner] + np.maximum(k - 1, 0)]
     return inside | (at_cut & before)
-
-
-def _covered_interior(
-    covered: np.ndarray, first_piece: np.ndarray, steps: np.ndarray, stride: int
-) -> np.ndarray:
-    """Interior states (n,) of each edge a certificate proved free."""
-    owner = np.repeat(np.arange(len(steps)), steps - 1)
-    if not len(owner):
-        return np.zeros(len(steps), dtype=np.int64)
-    first = np.cumsum(steps - 1) - (steps - 1)
-    index = np.arange(len(owner)) - first[owner] + 1
-    hit = _is_covered(covered, first_piece, owner, index, steps, stride)
-    return np.bincount(owner[hit], minlength=len(steps)).astype(np.int64)
