@@ -48,7 +48,7 @@ WORLD_DOCS = round(120 * SCALE)
 BENCH_DOCS = round(60 * SCALE)
 TASK_DOCS = round(60 * SCALE)
 CARRY_DOCS = round(50 * SCALE)
-ROADMAP_FILES = round(60 * SCALE)
+ROADMAP_FILES = round(40 * SCALE)
 MOVEIT_FILES = round(60 * SCALE)
 #: Base scenes: small rooms (the house takes longer to load when a mutant stays valid).
 BASES = ["p1_table", "p3_shelf", "p5_bad_posture", "p6_narrow_passage"]

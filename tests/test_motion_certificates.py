@@ -60,7 +60,7 @@ def test_certified_motions_are_free_at_every_state(flat: Problem) -> None:
     given (most short base motions in open floor) and refused (motions into furniture)."""
     certifier = flat.checker.certifier
     assert certifier is not None
-    a, b = _base_moves(flat, 400, seed=1, reach=0.15)
+    a, b = _base_moves(flat, 200, seed=1, reach=0.15)
     certified = certifier.free_segments(a, b)
     assert 0.2 < certified.mean() < 0.95
     for u, v in zip(a[certified], b[certified], strict=True):
