@@ -517,7 +517,7 @@ class LazyPRMStar:
         posture its neighbours' cannot reach without meeting the robot itself or the
         furniture. The search would otherwise find those edges colliding one per search: 47
         searches before the first path on l2_house (harmonious) without the goals' rule, 2
-        with it; 23 searches over a tenth query's 115,000 vertices (0.05 s each) in one
+        with it; 23 searches over a tenth query's 134,000 vertices (0.05 s each) in one
         apartment without the second rule, 6 with it. Runs without a recalled roadmap search
         as before."""
         if not self.counters.recalled or self._solved:

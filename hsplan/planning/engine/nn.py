@@ -25,7 +25,7 @@ TAIL_PER_ROOT = 4.0
 #: Points added with ``defer`` (a recalled roadmap's, which come with their edges and need no
 #: query) wait for the tree until this many more points are added: a warm run's start and
 #: goals, each one query, scan them by brute force (under a millisecond at 30,000 points)
-#: instead of paying for the tree (0.02 s at 30,000, 0.08 s at 115,000) before a first path
+#: instead of paying for the tree (0.02 s at 30,000, 0.08 s at 123,000) before a first path
 #: that the recalled roadmap may already hold; the first batch of samples builds it.
 DEFERRED_POINTS = 16
 
