@@ -411,14 +411,7 @@ class CollisionChecker:
         q = np.concatenate([np.zeros(3), np.clip(0.0, self.robot.arm_lower, self.robot.arm_upper)])
         centers = self._coarse.world(self.robot.joint_placements(np.repeat(q[None], 2, axis=0)))
         if len(self._self_pairs):
-            self_spheres.suspects(
-                centers,
-                self._self_a,
-                self._self_b,
-                self._self_reach,
-                self._self_starts,
-                self._self_pairs,
-            )
+            self._self_suspects(centers, [], [], [])
         if self.field.count:
             one = np.zeros(1, dtype=np.int64)
             obstacle_spheres.suspects(
