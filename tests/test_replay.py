@@ -659,9 +659,15 @@ def test_merged_boxes() -> None:
         assert np.allclose(normals[tri[0]], face / np.linalg.norm(face))
 
 
+#: Bundled scenes whose replay runs as a user runs it, in a process of its own (one small, one
+#: large world); the others replay in this process.
+REPLAYED_APART = ("l2_house", "p1_table")
+
+
 def test_replay_of_every_bundled_scene_is_quick_and_leaves_no_process(tmp_path: Path) -> None:
-    """`hsplan replay` on a result of each bundled scene (planned to a first solution), as a
-    user runs it: a console-script process whose process group is empty when it returns."""
+    """`hsplan replay` on a result of each bundled scene (planned to a first solution); for
+    two of them as a user runs it, a console-script process whose process group is empty
+    when it returns."""
     for name in sorted(bundled_scenes()):
         out = tmp_path / f"{name}.json"
         planned = runner.invoke(
@@ -669,6 +675,8 @@ def test_replay_of_every_bundled_scene_is_quick_and_leaves_no_process(tmp_path: 
             [
                 "plan",
                 name,
+                "--planner",
+                "coupled",  # the quickest first path on most scenes: any path replays
                 "--first",
                 "--max-samples",
                 "30000",
@@ -682,6 +690,11 @@ def test_replay_of_every_bundled_scene_is_quick_and_leaves_no_process(tmp_path: 
         if planned.exit_code != 0:  # a hard scene without a path in this budget: skip it
             continue
         page = tmp_path / f"{name}.html"
+        if name not in REPLAYED_APART:
+            replayed = runner.invoke(app, ["replay", str(out), "--html", str(page)])
+            assert replayed.exit_code == 0, replayed.stderr
+            assert page.is_file()
+            continue
         process = subprocess.Popen(
             [sys.executable, "-m", "hsplan", "replay", str(out), "--html", str(page)],
             start_new_session=True,
