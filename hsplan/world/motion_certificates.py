@@ -37,8 +37,6 @@ from hsplan.world.shapes import ReachGrid, ShapeField, box_gap2
 #: Clearance [m] up to which obstacles are looked at: those farther from every point of the
 #: robot count as this far.
 MARGIN = 0.25
-#: Certificates are asked for segments of this many states of an edge check.
-STRIDE = 4
 #: Clearance [m] a certificate keeps over the motion's bound, for rounding (as the certified
 #: tables' margin, :data:`hsplan.world.certify.DISTANCE_MARGIN`).
 SLACK = 1e-5
@@ -72,22 +70,8 @@ class Certifier:
         :data:`MARGIN`), and the farthest [m] any point of the robot lies from the base's
         vertical axis."""
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
-        placements = self.robot.joint_placements(qs)
-        centres = self._coarse.world(placements)
         state, obstacle = self._grid.pairs(self._anchors(qs[:, :3]))
-        field = self.field
-        return _clearances(
-            np.ascontiguousarray(centres.transpose(2, 0, 1)),  # (N, S, 3): by state
-            self._radius,
-            np.ascontiguousarray(placements[:, 1, :2, 3]),
-            state.astype(np.int64),
-            obstacle.astype(np.int64),
-            field.origin,
-            field.rot_t,
-            field.half,
-            field.rho,
-            float(MARGIN),
-        )
+        return _placed_clearances(self.robot, self._coarse, self.field, qs, state, obstacle)
 
     def free_segments(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Whether every state of each straight motion ``u[i] -> v[i]`` (N, dof) is proved
@@ -127,20 +111,33 @@ def clearance_to(
     n = len(qs)
     if not n or not len(obstacles):
         return np.full(n, MARGIN)
+    state = np.repeat(np.arange(n, dtype=np.int64), len(obstacles))
+    return _placed_clearances(robot, coarse, field, qs, state, np.tile(obstacles, n))[0]
+
+
+def _placed_clearances(
+    robot: RobotModel,
+    coarse: BodySpheres,
+    field: ShapeField,
+    qs: np.ndarray,
+    state: np.ndarray,
+    obstacle: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The compiled clearances of states ``qs`` (N, dof) against the (state, obstacle)
+    candidate pairs, and each state's spread from the base axis."""
     placements = robot.joint_placements(qs)
-    clear, _ = _clearances(
-        np.ascontiguousarray(coarse.world(placements).transpose(2, 0, 1)),
+    return _clearances(
+        np.ascontiguousarray(coarse.world(placements).transpose(2, 0, 1)),  # (N, S, 3)
         np.ascontiguousarray(coarse.radius),
         np.ascontiguousarray(placements[:, 1, :2, 3]),
-        np.repeat(np.arange(n, dtype=np.int64), len(obstacles)),
-        np.tile(obstacles, n),
+        state.astype(np.int64),
+        obstacle.astype(np.int64),
         field.origin,
         field.rot_t,
         field.half,
         field.rho,
         float(MARGIN),
     )
-    return clear
 
 
 def clearances_reference(certifier: Certifier, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

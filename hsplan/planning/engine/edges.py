@@ -31,6 +31,8 @@ from hsplan.robot.metric import difference, distance, wrap_angle
 
 #: Verdicts of :func:`check_edges`.
 VALID, INVALID, UNKNOWN = 1, 0, -1
+#: With ``certify``, :func:`check_edges` asks for certificates of pieces of this many states.
+CERTIFY_STRIDE = 4
 
 
 @dataclass(frozen=True)
@@ -91,7 +93,7 @@ def check_edges(
     abort: bool = False,
     drive: Drive | None = None,
     certify: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
-    stride: int = 4,
+    stride: int = CERTIFY_STRIDE,
 ) -> EdgeCheck:
     """Check the edges ``a[i] -> b[i]`` (n, dof) at ``resolution`` (metric units), in
     bisection order, each edge stopping at its first colliding state.

@@ -486,13 +486,11 @@ class LazyPRMStar:
         if dead:
             # A colliding vertex's suspect neighbours likely stand in the same obstacle: check
             # them now, together, rather than one search each.
-            near = set()
+            near: set[int] = set()
             for v in dead:
-                for e in self.roadmap.incident(v):
-                    low, high = self.roadmap.endpoints(e)
-                    u = high if low == v else low
-                    if u < recalled and self._suspect[u]:
-                        near.add(u)
+                near.update(
+                    u for u in self.roadmap.neighbours(v) if u < recalled and self._suspect[u]
+                )
             if near:
                 rows = sorted(near)
                 free = self._check_states(self.states[rows])
